@@ -1,0 +1,47 @@
+# jaxwalk -- every target sets up its own virtual environment on a fresh machine.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-$(shell cat pyproject.toml constraints.txt | cksum | cut -d' ' -f1)
+ROBOT ?= coman
+SPEEDS ?= 0.5:0.9
+PARAMS ?= robots/$(ROBOT)/params/natural.json
+OUT ?= out
+export PYTHONUNBUFFERED := 1
+export MUJOCO_GL ?= egl
+
+.PHONY: venv test demo sweep report bench clean
+
+$(STAMP): pyproject.toml constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -c constraints.txt -e '.[test]'
+	@$(BIN)/python tools/check_render.py || $(MAKE) --no-print-directory render-deps
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+venv: $(STAMP)
+
+# Offscreen rendering needs an EGL or OSMesa library; install Mesa's where apt can.
+render-deps:
+	@if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	  apt-get install -y -q libegl1 libgl1 libosmesa6 >/dev/null; \
+	else echo "note: install libegl1 or libosmesa6 for videos"; fi
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q tests
+
+demo: $(STAMP)
+	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)
+
+sweep: $(STAMP)
+	$(BIN)/jaxwalk sweep --robot $(ROBOT) --speeds $(SPEEDS)
+
+report: $(STAMP)
+	$(BIN)/jaxwalk report $(PARAMS) --out $(OUT)/report
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_rollout.py
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache

@@ -1,0 +1,97 @@
+"""Mesh spring-damper ground contact with stick-slip (MODEL.md section 9, thesis 3.1.3).
+
+Per contact point of the sole mesh, with ground height h(x) and penetration dz = h - z > 0:
+  normal      F_z = k_z dz (1 - d_z zdot), clamped at >= 0 (so 0 once zdot >= 1/d_z)
+  stiction    entered when |xdot| < v_stick; dx is the offset from where it began:
+              F_x = -k_xy dx (1 + sgn(dx) d_xy xdot), the bracket clamped at >= 0
+  sliding     once |F_x| >= mu F_z:  F_x = -sgn(xdot) mu F_z
+Walking is planar, so only x is tangential.  Each point also reports the damping
+coefficients -dF/dv, which physics.py integrates implicitly: the normal damping
+k_z d_z dz is far too stiff for an explicit step with a light foot.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+
+class ContactParams(NamedTuple):
+  k_z: float
+  d_z: float
+  k_xy: float
+  d_xy: float
+  mu: float
+  stiction_speed: float
+
+
+class ContactState(NamedTuple):
+  stuck: jax.Array    # (P,) bool: point in stiction
+  anchor: jax.Array   # (P,) x where stiction began [m]
+
+
+class ContactForces(NamedTuple):
+  fx: jax.Array       # (P,) [N]
+  fz: jax.Array       # (P,) [N]
+  cx: jax.Array       # (P,) -dfx/dxdot [N s/m], >= 0
+  cz: jax.Array       # (P,) -dfz/dzdot [N s/m], >= 0
+
+
+class Obstacles(NamedTuple):
+  """Smooth bumps on flat ground: h(x) = sum height * (1 + cos(pi (x - center)/half_width))/2."""
+  center: jax.Array      # (K,) [m]
+  half_width: jax.Array  # (K,) [m]
+  height: jax.Array      # (K,) [m]
+
+
+def flat_ground() -> Obstacles:
+  z = jnp.zeros((0,), jnp.float32)
+  return Obstacles(z, z, z)
+
+
+def flat_ground_height(x):
+  return jnp.zeros_like(x)
+
+
+def ground_height(x, g: Obstacles):
+  """Ground height at positions x (any shape); 0 on flat ground."""
+  if g.center.shape[0] == 0:
+    return jnp.zeros_like(x)
+  u = (x[..., None] - g.center) / g.half_width
+  bump = jnp.where(jnp.abs(u) < 1.0, 0.5 * (1.0 + jnp.cos(jnp.pi * u)), 0.0)
+  return jnp.sum(g.height * bump, axis=-1)
+
+
+def init(n_points: int) -> ContactState:
+  return ContactState(stuck=jnp.zeros((n_points,), bool), anchor=jnp.zeros((n_points,), jnp.float32))
+
+
+def normal_force(dz, zdot, p: ContactParams):
+  """F_z >= 0 for penetration dz (> 0 in contact) and vertical velocity zdot (down < 0)."""
+  return jnp.where(dz > 0.0, jnp.maximum(p.k_z * dz * (1.0 - p.d_z * zdot), 0.0), 0.0)
+
+
+def step(s: ContactState, x, z, xdot, zdot, h, p: ContactParams):
+  """Forces at every point from its position, velocity and the ground height under it.
+
+  Returns (next contact state, ContactForces).
+  """
+  dz = h - z
+  touching = dz > 0.0
+  fz = normal_force(dz, zdot, p)
+  cz = jnp.where(fz > 0.0, p.k_z * p.d_z * dz, 0.0)
+
+  start = touching & ~s.stuck & (jnp.abs(xdot) < p.stiction_speed)
+  anchor = jnp.where(start, x, s.anchor)
+  stuck = touching & (s.stuck | start)
+  dx = x - anchor
+  factor = 1.0 + jnp.sign(dx) * p.d_xy * xdot
+  fx_stick = -p.k_xy * dx * jnp.maximum(factor, 0.0)
+  slip = stuck & (jnp.abs(fx_stick) >= p.mu * fz)
+  stuck = stuck & ~slip
+  fx_slide = -jnp.sign(xdot) * p.mu * fz
+  fx = jnp.where(stuck, fx_stick, jnp.where(touching, fx_slide, 0.0))
+  cx = jnp.where(stuck & (factor > 0.0), p.k_xy * jnp.abs(dx) * p.d_xy, 0.0)
+  return ContactState(stuck=stuck, anchor=anchor), ContactForces(fx=fx, fz=fz, cx=cx, cz=cz)

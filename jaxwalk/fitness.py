@@ -1,0 +1,58 @@
+"""Staged fitness of a walk (MODEL.md section 11, thesis 4.5.1).  Higher is better.
+
+Stages are entered in order; each scores 0..100 and the total is 100 per completed stage
+plus the current stage's score:
+  1. distance: 100 d / d_min                                  (until d >= d_min)
+  2. survival: 100 t / T                                      (entered at d >= d_min)
+  3. target speed (optional): 100 exp(-(v - v_ref)^2 / (2 s_v^2))   (entered after T)
+  4. cost of transport: 100 exp(-CoT^2 / (2 s_c^2))           (entered when |v - v_ref| <
+     v_margin, or after T when stage 3 is off; it is then the third stage)
+T is the rollout duration; d_min is given for the reference duration (60 s) and scales
+with T, so short rollouts keep the same demand on speed.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+
+
+class FitnessParams(NamedTuple):
+  d_min: float            # [m] over `duration`
+  duration: float         # [s]
+  speed_sigma: float      # [m/s]
+  v_margin: float         # [m/s]
+  cot_sigma: float        # [J/(m kg)]
+
+
+def params_for(cfg, duration: float) -> FitnessParams:
+  """The robot's fitness figures for a rollout of `duration` seconds."""
+  return FitnessParams(d_min=cfg.d_min * duration / cfg.reference_duration, duration=duration,
+                       speed_sigma=cfg.speed_sigma, v_margin=cfg.v_margin, cot_sigma=cfg.cot_sigma)
+
+
+def gaussian_score(x, sigma):
+  return 100.0 * jnp.exp(-0.5 * (x / sigma) ** 2)
+
+
+def staged_fitness(distance, time_walked, speed, cot, fell, p: FitnessParams,
+                   target_speed=0.0, has_target=False):
+  """Returns (fitness, stage), stage in 1..4 (1..3 without a target speed).
+
+  `has_target` and `target_speed` may be traced, so one compiled function serves every
+  target speed.
+  """
+  s1 = 100.0 * jnp.clip(distance / p.d_min, 0.0, 1.0)
+  s2 = 100.0 + 100.0 * jnp.clip(time_walked / p.duration, 0.0, 1.0)
+  cot_score = gaussian_score(cot, p.cot_sigma)
+  far = distance >= p.d_min
+  survived = far & ~fell
+  err = speed - target_speed
+  on_speed = jnp.abs(err) < p.v_margin
+  with_target = jnp.where(on_speed, 300.0 + cot_score, 200.0 + gaussian_score(err, p.speed_sigma))
+  last = jnp.where(has_target, with_target, 200.0 + cot_score)
+  last_stage = jnp.where(has_target, jnp.where(on_speed, 4, 3), 3)
+  fit = jnp.where(survived, last, jnp.where(far, s2, s1))
+  stage = jnp.where(survived, last_stage, jnp.where(far, 2, 1))
+  return fit, stage

@@ -1,0 +1,181 @@
+"""CMA-ES over the 20 open parameters, one jitted call per generation (MODEL.md §6, §12).
+
+The search runs in the unit box u in [0, 1]^20, mapped linearly to the bounds.  evosax has
+no bounds handling, so each sample is clipped into the box for its rollout and CMA-ES is
+told its fitness minus a quadratic penalty on the distance it was clipped
+(bound_penalty * |u - clip(u)|^2), which pulls the distribution back inside without
+changing the fitness of feasible samples.  evosax minimizes; jaxwalk's fitness is
+maximized, so CMA-ES sees its negative.
+
+Several independent runs can share one generation: `runs` lists (target speed, seed) pairs
+and all of their particles go through one batched rollout.  On a GPU a step costs nearly
+the same for 100 or 600 particles, so a whole speed sweep costs about what one run does.
+
+One generation -- ask, batched rollout of every run's population, tell, best-so-far -- is
+one jitted function of an explicit state pytree (OptState); the Python loop around it
+only logs and checkpoints.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from evosax.algorithms import CMA_ES
+
+from jaxwalk import rollout as rollout_mod
+from jaxwalk.contact import Obstacles, flat_ground
+from jaxwalk.robot import Robot
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+  target_speed: float | None   # None: natural speed (three stages)
+  seed: int
+
+
+@dataclasses.dataclass(frozen=True)
+class OptimizerConfig:
+  """Everything that determines a run's result (saved with every checkpoint)."""
+  robot: str
+  runs: tuple[RunSpec, ...]
+  popsize: int = 100
+  generations: int = 200
+  duration: float = 60.0
+  sigma: float = 0.2            # initial step size in the unit box
+  init: str = "gh10"            # start of the mean: 'gh10', 'mid' or a params file
+  init_params: tuple = ()       # the resolved start (20 values), filled by the CLI
+  bound_penalty: float = 100.0
+  reevaluations: int = 3
+
+  def identity(self) -> dict:
+    """The fields a resumed run must match (all but the generation budget)."""
+    d = dataclasses.asdict(self)
+    d.pop("generations")
+    d["runs"] = [dataclasses.asdict(r) for r in self.runs]
+    return d
+
+
+class OptState(NamedTuple):
+  """Per run (leading axis R): CMA-ES state, RNG key and best so far."""
+  es: object                 # evosax CMA_ES State, batched over runs
+  key: jax.Array             # (R, 2) uint32
+  generation: jax.Array      # () int32, generations completed
+  best_u: jax.Array          # (R, 20) best sample (clipped into the unit box)
+  best_fitness: jax.Array    # (R,)
+
+
+class GenerationStats(NamedTuple):
+  """Per run (R,) summaries of one generation (best = this generation's best particle)."""
+  best_fitness: jax.Array
+  mean_fitness: jax.Array
+  best_stage: jax.Array
+  best_speed: jax.Array
+  best_cot: jax.Array
+  best_distance: jax.Array
+  best_time: jax.Array
+  fallen: jax.Array          # share of particles that fell
+  best_so_far: jax.Array
+  steps: jax.Array           # most steps any particle of the batch simulated
+
+
+class Optimizer:
+  """Static pieces: the robot, the strategy and the compiled generation."""
+
+  def __init__(self, robot: Robot, cfg: OptimizerConfig, ground: Obstacles | None = None):
+    if cfg.popsize < 4:
+      raise ValueError(f"popsize {cfg.popsize}: CMA-ES needs at least 4 particles")
+    if not cfg.runs:
+      raise ValueError("at least one run is needed")
+    self.robot, self.cfg = robot, cfg
+    self.ground = flat_ground() if ground is None else ground
+    self.es = CMA_ES(population_size=cfg.popsize, solution=jnp.zeros(len(robot.space.names)))
+    self.es_params = self.es.default_params.replace(std_init=jnp.float32(cfg.sigma))
+    self.n_runs = len(cfg.runs)
+    self.lower = jnp.asarray(robot.space.lower, jnp.float32)
+    self.span = jnp.asarray(robot.space.upper - robot.space.lower, jnp.float32)
+    self.target = jnp.asarray([0.0 if r.target_speed is None else r.target_speed for r in cfg.runs],
+                              jnp.float32)
+    self.has_target = jnp.asarray([r.target_speed is not None for r in cfg.runs])
+    self.n_steps = robot.steps(cfg.duration)
+    self._generation = jax.jit(self._generation_impl)
+
+  # -- state ------------------------------------------------------------------------------
+  def init(self) -> OptState:
+    start = np.asarray(self.cfg.init_params if self.cfg.init_params else self.robot.space.gh10)
+    mean = jnp.asarray(self.robot.space.to_unit(start), jnp.float32)
+    keys = jnp.stack([jax.random.PRNGKey(r.seed) for r in self.cfg.runs])
+    init_keys = jax.vmap(lambda k: jax.random.fold_in(k, 0))(keys)
+    es_state = jax.vmap(lambda k: self.es.init(k, mean, self.es_params))(init_keys)
+    state = OptState(es=es_state, key=keys, generation=jnp.int32(0),
+                     best_u=jnp.tile(mean[None], (self.n_runs, 1)),
+                     best_fitness=jnp.full((self.n_runs,), -jnp.inf, jnp.float32))
+    # Strong dtypes from the start: evosax's init returns weakly typed leaves and tell()
+    # strongly typed ones, which would compile generation 0 twice and could make a
+    # resumed run differ from an uninterrupted one.
+    return jax.tree_util.tree_map(lambda a: jnp.array(a, dtype=jnp.asarray(a).dtype), state)
+
+  def to_params(self, u):
+    return self.lower + self.span * jnp.clip(u, 0.0, 1.0)
+
+  # -- one generation -----------------------------------------------------------------------
+  def _generation_impl(self, s: OptState):
+    R, P = self.n_runs, self.cfg.popsize
+    split = jax.vmap(lambda k: jax.random.split(k, 3))(s.key)       # (R, 3, 2)
+    key, k_ask, k_tell = split[:, 0], split[:, 1], split[:, 2]
+    pop, es_state = jax.vmap(lambda k, st: self.es.ask(k, st, self.es_params))(k_ask, s.es)
+    u = jnp.clip(pop, 0.0, 1.0)                                       # (R, P, 20)
+    x = self.to_params(u).reshape(R * P, -1)
+    states = rollout_mod._simulate_fn(self.robot, self.n_steps)(
+        x, self.ground, jnp.zeros((R * P,), jnp.float32))
+    target = jnp.repeat(self.target, P)
+    has = jnp.repeat(self.has_target, P)
+    m = rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has)
+    fit = jnp.where(jnp.isfinite(m.fitness), m.fitness, 0.0).reshape(R, P)
+    penalty = self.cfg.bound_penalty * jnp.sum((pop - u) ** 2, axis=-1)
+    loss = -(fit - penalty)
+    es_state, _ = jax.vmap(lambda k, p, f, st: self.es.tell(k, p, f, st, self.es_params))(
+        k_tell, pop, loss, es_state)
+
+    i = jnp.argmax(fit, axis=1)                                       # (R,)
+    pick = lambda a: jnp.take_along_axis(a.reshape(R, P), i[:, None], axis=1)[:, 0]
+    gen_best = jnp.max(fit, axis=1)
+    better = gen_best > s.best_fitness
+    best_u = jnp.where(better[:, None], jnp.take_along_axis(u, i[:, None, None], axis=1)[:, 0], s.best_u)
+    best_fitness = jnp.where(better, gen_best, s.best_fitness)
+    stats = GenerationStats(
+        best_fitness=gen_best, mean_fitness=jnp.mean(fit, axis=1),
+        best_stage=pick(m.stage), best_speed=pick(m.average_speed),
+        best_cot=pick(m.cost_of_transport), best_distance=pick(m.distance),
+        best_time=pick(m.time_walked), fallen=jnp.mean(m.fell.reshape(R, P), axis=1),
+        best_so_far=best_fitness, steps=jnp.max(states.step))
+    new = OptState(es=es_state, key=key, generation=s.generation + 1, best_u=best_u,
+                   best_fitness=best_fitness)
+    return new, stats
+
+  def generation(self, s: OptState):
+    """Run one generation: returns (next OptState, GenerationStats)."""
+    return self._generation(s)
+
+  # -- results ------------------------------------------------------------------------------
+  def best_params(self, s: OptState) -> np.ndarray:
+    """(R, 20) best parameters so far, in the bounds."""
+    return np.asarray(self.to_params(s.best_u), np.float64)
+
+  def reevaluate(self, params: np.ndarray, run: int, seed: int):
+    """The thesis's check of a best solution: a nominal walk and `reevaluations` walks with
+    random initial pushes.  Returns (nominal metrics dict, list of metrics dicts)."""
+    spec = self.cfg.runs[run]
+    nominal = rollout_mod.rollout(self.robot, params, target_speed=spec.target_speed,
+                                  duration=self.cfg.duration, ground=self.ground)
+    n = self.cfg.reevaluations
+    if n == 0:
+      return nominal, []
+    batch = np.tile(params[None], (n, 1))
+    m = rollout_mod.rollout_batch(self.robot, batch, target_speed=spec.target_speed,
+                                  duration=self.cfg.duration, key=jax.random.PRNGKey(seed),
+                                  ground=self.ground)
+    return nominal, [rollout_mod.metrics_dict(m, k) for k in range(n)]

@@ -1,0 +1,217 @@
+"""Rollouts: the walker step scanned over time, batched over parameter vectors.
+
+`rollout(robot, params)` runs one walk and returns its metrics (and, with record=True, a
+decimated trajectory).  `rollout_batch(robot, params[B, 20])` runs B walks as one jitted
+call; it is what the optimizer uses.  Both compile once per robot, duration and batch size
+and stop early, chunk by chunk, once every walk in the batch has ended.
+
+Metric names (also the JSON keys): distance [m], time_walked [s], average_speed [m/s],
+cost_of_transport [J/(m kg)], fitness, stage, steps, fell.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxwalk import fitness as fitness_mod
+from jaxwalk import walker
+from jaxwalk.contact import Obstacles, flat_ground
+from jaxwalk.geometry import MUSCLES
+from jaxwalk.params import as_reflex_params
+from jaxwalk.robot import ACTUATORS, Robot, load_robot
+
+CHUNK = 500          # steps per early-stop check
+RECORD_EVERY = 10    # steps between trajectory samples
+METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
+           "stage", "steps", "fell")
+_MIN_WALK = 0.1      # [m] walked after initiation below which no cost of transport exists
+
+
+class Metrics(NamedTuple):
+  distance: jax.Array
+  time_walked: jax.Array
+  average_speed: jax.Array
+  cost_of_transport: jax.Array
+  fitness: jax.Array
+  stage: jax.Array
+  steps: jax.Array
+  fell: jax.Array
+  walked_after_init: jax.Array
+  diverged: jax.Array
+
+
+def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, has_target) -> Metrics:
+  """Metrics of a finished walk (works batched)."""
+  dt = robot.dt
+  time_walked = s.steps_alive.astype(jnp.float32) * dt
+  distance = s.x_last - s.x_start
+  walk_time = time_walked - robot.init.duration
+  walked = s.x_last - s.x_init_end
+  speed = jnp.where(walk_time > 0.0, walked / jnp.maximum(walk_time, dt), 0.0)
+  cot = s.energy / (robot.mass * jnp.maximum(walked, _MIN_WALK))
+  fell = s.fell | s.diverged
+  fp = fitness_mod.params_for(robot.cfg, duration)
+  fit, stage = fitness_mod.staged_fitness(distance, time_walked, speed, cot, fell, fp,
+                                          target_speed, has_target)
+  return Metrics(distance=distance, time_walked=time_walked, average_speed=speed,
+                 cost_of_transport=cot, fitness=fit, stage=stage, steps=s.steps_alive,
+                 fell=fell, walked_after_init=walked, diverged=s.diverged)
+
+
+def _initial_states(robot: Robot, params, push):
+  """Batched initial states; push (B,) is each walk's initial forward pelvis speed."""
+  def one(p, v):
+    qvel = jnp.zeros((robot.mj_model.nv,), jnp.float32).at[robot.dof["root_x"]].set(v)
+    return walker.init(robot, p, qvel)
+  return jax.vmap(one)(params, push)
+
+
+@functools.lru_cache(maxsize=None)
+def _simulate_fn(robot: Robot, n_steps: int):
+  """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended."""
+  n_chunks = -(-n_steps // CHUNK)
+
+  def run(params, ground: Obstacles, push):
+    rp = as_reflex_params(params)
+    states = _initial_states(robot, rp, push)
+
+    def chunk(state, p):
+      body = lambda s, _: (walker.step(robot, p, s, ground, n_steps)[0], None)
+      return jax.lax.scan(body, state, None, length=CHUNK)[0]
+
+    def cond(c):
+      states, i = c
+      return (i < n_chunks) & jnp.any(states.alive)
+
+    def loop(c):
+      states, i = c
+      return jax.vmap(chunk)(states, rp), i + 1
+
+    states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
+    return states
+
+  return jax.jit(run)
+
+
+@functools.lru_cache(maxsize=None)
+def _record_fn(robot: Robot, n_steps: int, every: int):
+  """jit(params (B, 20), ground, push (B,)) -> (final states, StepInfo every `every` steps)."""
+  n_frames = -(-n_steps // every)
+
+  def run(params, ground: Obstacles, push):
+    rp = as_reflex_params(params)
+    states = _initial_states(robot, rp, push)
+
+    def one(state, p):
+      def frame(s, _):
+        def inner(s2, k):
+          s3, info = walker.step(robot, p, s2, ground, n_steps)
+          return s3, info
+        s, infos = jax.lax.scan(inner, s, jnp.arange(every))
+        return s, jax.tree_util.tree_map(lambda a: a[0], infos)
+      return jax.lax.scan(frame, state, None, length=n_frames)
+
+    return jax.vmap(one)(states, rp)
+
+  return jax.jit(run)
+
+
+def _as_robot(robot) -> Robot:
+  return robot if isinstance(robot, Robot) else load_robot(robot)
+
+
+def _pushes(robot: Robot, batch: int, key):
+  if key is None:
+    return jnp.zeros((batch,), jnp.float32)
+  return robot.cfg.perturbation_speed * jax.random.normal(key, (batch,), jnp.float32)
+
+
+def _check_duration(robot: Robot, duration: float):
+  if not (duration > robot.init.duration):
+    raise ValueError(f"duration {duration} s must be longer than the {robot.init.duration} s "
+                     "walk initiation")
+
+
+def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
+                  key=None, ground: Obstacles | None = None) -> Metrics:
+  """B walks as one jitted call; params (B, 20).  Returns Metrics of (B,) arrays.
+
+  Parameters are not checked against their bounds here (the optimizer maps its search box
+  into them); use rollout() or ParamSpace.check for user input.
+  """
+  robot = _as_robot(robot)
+  _check_duration(robot, duration)
+  params = jnp.asarray(params, jnp.float32)
+  n = robot.steps(duration)
+  ground = flat_ground() if ground is None else ground
+  states = _simulate_fn(robot, n)(params, ground, _pushes(robot, params.shape[0], key))
+  has = target_speed is not None
+  return metrics(robot, states, duration, jnp.float32(target_speed if has else 0.0), has)
+
+
+def rollout(robot, params, *, target_speed=None, duration: float = 60.0, record: bool = False,
+            key=None, ground: Obstacles | None = None):
+  """One walk.  Returns a dict of the metrics; with record=True also 'trajectory', a dict of
+  numpy arrays sampled every RECORD_EVERY steps (see trajectory_dict)."""
+  robot = _as_robot(robot)
+  _check_duration(robot, duration)
+  x = robot.space.check(np.asarray(params, np.float64))
+  params = jnp.asarray(x[None, :], jnp.float32)
+  n = robot.steps(duration)
+  ground = flat_ground() if ground is None else ground
+  push = _pushes(robot, 1, key)
+  has = target_speed is not None
+  target = jnp.float32(target_speed if has else 0.0)
+  if record:
+    states, infos = _record_fn(robot, n, RECORD_EVERY)(params, ground, push)
+  else:
+    states, infos = _simulate_fn(robot, n)(params, ground, push), None
+  m = metrics(robot, states, duration, target, has)
+  out = metrics_dict(m, 0)
+  if record:
+    out["trajectory"] = trajectory_dict(robot, infos, 0)
+  return out
+
+
+def metrics_dict(m: Metrics, index: int | None = None) -> dict:
+  """Plain Python metrics of walk `index` (None for unbatched arrays)."""
+  pick = (lambda a: np.asarray(a)) if index is None else (lambda a: np.asarray(a)[index])
+  walked = float(pick(m.walked_after_init))
+  cot = float(pick(m.cost_of_transport))
+  return {
+      "distance": float(pick(m.distance)),
+      "time_walked": float(pick(m.time_walked)),
+      "average_speed": float(pick(m.average_speed)),
+      # Undefined when the robot hardly moved after initiation.
+      "cost_of_transport": cot if walked >= _MIN_WALK else None,
+      "fitness": float(pick(m.fitness)),
+      "stage": int(pick(m.stage)),
+      "steps": int(pick(m.steps)),
+      "fell": bool(pick(m.fell)),
+  }
+
+
+def trajectory_dict(robot: Robot, infos: walker.StepInfo, index: int = 0) -> dict:
+  """Named numpy arrays of one recorded walk, cut at the last alive sample."""
+  take = lambda a: np.asarray(a)[index]
+  qpos, qvel = take(infos.qpos), take(infos.qvel)
+  names = [robot.mj_model.joint(i).name for i in range(robot.mj_model.njnt)]
+  traj = {
+      "time": take(infos.time),
+      "joint_names": names,
+      "qpos": qpos, "qvel": qvel,
+      "actuators": list(ACTUATORS),
+      "torque": take(infos.torque), "torque_ref": take(infos.torque_ref),
+      "foot_force": take(infos.foot_force),     # (T, 2 feet, (Fx, Fz))
+      "muscles": list(MUSCLES),
+      "stim": take(infos.stim), "act": take(infos.act), "muscle_force": take(infos.muscle_force),
+      "metabolic_power": take(infos.metabolic_power),
+      "stance": take(infos.stance), "com": take(infos.com),
+      "dt": robot.dt * RECORD_EVERY,
+  }
+  return traj

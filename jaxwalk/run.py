@@ -1,0 +1,227 @@
+"""An optimization run folder and the generation loop that fills it.
+
+    RUN_DIR/config.json     resolved configuration, command, package versions, device
+    RUN_DIR/log.jsonl       one line per generation and run (best, mean, stage, speed, ...)
+    RUN_DIR/checkpoints/N/  orbax checkpoint after generation N (the latest two are kept)
+    RUN_DIR/best.json       for each run, once finished: parameters, metrics, provenance
+
+The loop checkpoints every `checkpoint_every` generations and after the last.  Resuming
+restores the latest checkpoint, drops log lines written after it, and continues with the
+same RNG keys, so on the same device the result is bit-identical to an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import os
+import pathlib
+import platform
+import shlex
+import sys
+import time
+from importlib import metadata
+from typing import Callable
+
+import jax
+import numpy as np
+
+from jaxwalk import params as params_mod
+from jaxwalk.checkpoint import Checkpoints
+from jaxwalk.config import ConfigError
+from jaxwalk.optimizer import GenerationStats, OptimizerConfig, Optimizer, RunSpec
+from jaxwalk.robot import load_robot
+
+PACKAGES = ("jaxwalk", "jax", "jaxlib", "mujoco", "mujoco-mjx", "evosax", "optax", "orbax-checkpoint",
+            "numpy")
+
+
+def versions() -> dict:
+  out = {}
+  for p in PACKAGES:
+    try:
+      out[p] = metadata.version(p)
+    except metadata.PackageNotFoundError:
+      out[p] = None
+  out["python"] = platform.python_version()
+  return out
+
+
+def device_description() -> str:
+  d = jax.devices()[0]
+  kind = getattr(d, "device_kind", d.platform)
+  if d.platform == "cpu":
+    return f"cpu ({os.cpu_count()} cores, {platform.processor() or platform.machine()})"
+  return f"{d.platform} {kind}"
+
+
+def config_to_json(cfg: OptimizerConfig) -> dict:
+  d = dataclasses.asdict(cfg)
+  d["runs"] = [dataclasses.asdict(r) for r in cfg.runs]
+  d["init_params"] = list(cfg.init_params)
+  return d
+
+
+def config_from_json(d: dict) -> OptimizerConfig:
+  d = dict(d)
+  d["runs"] = tuple(RunSpec(**r) for r in d["runs"])
+  d["init_params"] = tuple(d.get("init_params", ()))
+  return OptimizerConfig(**d)
+
+
+def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig) -> list[dict]:
+  host = jax.tree_util.tree_map(np.asarray, stats)
+  rows = []
+  for r, spec in enumerate(cfg.runs):
+    rows.append({
+        "generation": gen, "run": r, "target_speed": spec.target_speed, "seed": spec.seed,
+        "best_fitness": float(host.best_fitness[r]), "mean_fitness": float(host.mean_fitness[r]),
+        "best_stage": int(host.best_stage[r]), "best_speed": float(host.best_speed[r]),
+        "best_cost_of_transport": float(host.best_cot[r]),
+        "best_distance": float(host.best_distance[r]), "best_time": float(host.best_time[r]),
+        "fallen": float(host.fallen[r]), "best_so_far": float(host.best_so_far[r]),
+        "steps": int(host.steps), "wall_time": wall})
+  return rows
+
+
+def _truncate_log(path: pathlib.Path, generations_done: int):
+  """Keep only log lines of generations a checkpoint covers (generation numbers start at 1)."""
+  if not path.exists():
+    return
+  keep = []
+  for line in path.read_text().splitlines():
+    try:
+      if json.loads(line)["generation"] <= generations_done:
+        keep.append(line)
+    except (json.JSONDecodeError, KeyError):
+      break   # a line cut by a kill ends the usable log
+  path.write_text("".join(l + "\n" for l in keep))
+
+
+class Run:
+  """A run folder: create or resume, then `loop()`."""
+
+  def __init__(self, run_dir: str | pathlib.Path, cfg: OptimizerConfig | None = None, *,
+               resume: bool = False, command: str | None = None, checkpoint_every: int = 1):
+    self.dir = pathlib.Path(run_dir)
+    self.config_path = self.dir / "config.json"
+    self.log_path = self.dir / "log.jsonl"
+    if checkpoint_every < 1:
+      raise ConfigError(f"checkpoint_every must be >= 1, got {checkpoint_every}")
+    self.checkpoint_every = checkpoint_every
+    if resume:
+      if not self.config_path.is_file():
+        raise ConfigError(f"{self.dir}: not a run folder (no config.json)")
+      try:
+        saved = json.loads(self.config_path.read_text())
+        stored = config_from_json(saved["config"])
+      except (json.JSONDecodeError, KeyError, TypeError) as e:
+        raise ConfigError(f"{self.config_path}: unreadable run config ({e})") from None
+      if cfg is not None and cfg.identity() != stored.identity():
+        diff = sorted(k for k in cfg.identity() if cfg.identity()[k] != stored.identity()[k])
+        raise ConfigError(f"{self.dir} was started with other settings (differs in: {', '.join(diff)}); "
+                          "resume it without them or start a new run")
+      if cfg is not None:
+        stored = dataclasses.replace(stored, generations=cfg.generations)
+      self.cfg = stored
+      self.commands = saved.get("commands", [])
+    else:
+      if cfg is None:
+        raise ValueError("a new run needs a config")
+      if self.config_path.exists():
+        raise ConfigError(f"{self.dir} already holds a run; pass --resume {self.dir} to continue it "
+                          "or choose another --out")
+      self.cfg = cfg
+      self.commands = []
+    self.commands.append({"command": command or shlex.join(sys.argv),
+                          "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+                          "device": device_description()})
+    self.dir.mkdir(parents=True, exist_ok=True)
+    self._write_config()
+    self.robot = load_robot(self.cfg.robot)
+    self.opt = Optimizer(self.robot, self.cfg)
+    self.ckpt = Checkpoints(self.dir / "checkpoints")
+    self.state = self.opt.init()
+    latest = self.ckpt.latest()
+    if resume and latest is not None:
+      self.state, _ = self.ckpt.restore(latest, self.state, self.cfg.identity())
+    elif not resume and latest is not None:
+      raise ConfigError(f"{self.dir}/checkpoints already holds checkpoints")
+    _truncate_log(self.log_path, int(self.state.generation))
+
+  def _write_config(self):
+    body = {"config": config_to_json(self.cfg), "commands": self.commands, "versions": versions()}
+    tmp = self.config_path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(body, indent=1) + "\n")
+    os.replace(tmp, self.config_path)
+
+  @property
+  def generation(self) -> int:
+    return int(self.state.generation)
+
+  def loop(self, on_generation: Callable[[list[dict]], None] | None = None,
+           stop_after: int | None = None, time_budget: float | None = None) -> bool:
+    """Run generations until the budget is done.  True if finished.
+
+    stop_after: at most this many generations in this call; time_budget: seconds of wall
+    time, stopping before a generation that would likely overrun it (each generation is
+    checkpointed, so a stop is always resumable).
+    """
+    done_here = 0
+    started = time.perf_counter()
+    slowest = 0.0
+    while self.generation < self.cfg.generations:
+      if stop_after is not None and done_here >= stop_after:
+        return False
+      if time_budget is not None and time.perf_counter() - started + 1.5 * slowest > time_budget:
+        return False
+      t0 = time.perf_counter()
+      state, stats = self.opt.generation(self.state)
+      jax.block_until_ready(state)
+      wall = time.perf_counter() - t0
+      slowest = max(slowest, wall)
+      self.state = state
+      gen = self.generation
+      rows = _stats_rows(gen, stats, wall, self.cfg)
+      if gen % self.checkpoint_every == 0 or gen == self.cfg.generations:
+        self.ckpt.save(gen, self.state, {"identity": self.cfg.identity(), "generation": gen})
+      with self.log_path.open("a") as f:
+        for row in rows:
+          f.write(json.dumps(row) + "\n")
+      done_here += 1
+      if on_generation is not None:
+        on_generation(rows)
+    return True
+
+  def finish(self, command: str | None = None) -> list[dict]:
+    """Re-evaluate each run's best and write best.json.  Returns the per-run results."""
+    best = self.opt.best_params(self.state)
+    results = []
+    for r, spec in enumerate(self.cfg.runs):
+      nominal, repeats = self.opt.reevaluate(best[r], r, seed=spec.seed + 1000)
+      results.append({
+          "robot": self.robot.name,
+          "params": params_mod.to_named(best[r]),
+          "metrics": nominal,
+          "reevaluations": repeats,
+          "target_speed": spec.target_speed,
+          "seed": spec.seed,
+          "generations": self.generation,
+          "popsize": self.cfg.popsize,
+          "duration": self.cfg.duration,
+          "best_fitness_during_search": float(np.asarray(self.state.best_fitness)[r]),
+          "run_dir": str(self.dir),
+          "commands": self.commands,
+          "versions": versions(),
+          "device": device_description(),
+          "date": datetime.date.today().isoformat(),
+      })
+    out = results[0] if len(results) == 1 else {"runs": results}
+    tmp = self.dir / "best.json.tmp"
+    tmp.write_text(json.dumps(out, indent=1) + "\n")
+    os.replace(tmp, self.dir / "best.json")
+    return results
+
+  def close(self):
+    self.ckpt.close()

@@ -1,0 +1,44 @@
+"""Dynamic scaling of the human model to a robot (MODEL.md section 2, thesis 4.3.1).
+
+With l = L_R/L_H and m = M_R/M_H, keeping gravity fixed gives time sqrt(l), force m,
+torque l*m, speed sqrt(l) and normalized rate 1/sqrt(l) (thesis eqs. 4.1-4.5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from jaxwalk.config import HumanModel, MuscleSpec
+
+
+@dataclasses.dataclass(frozen=True)
+class Ratios:
+  """Robot-over-human ratios of thesis Table 4.2."""
+  length: float   # L_R/L_H
+  mass: float     # M_R/M_H
+  time: float     # T_R/T_H = sqrt(l)
+  force: float    # F_R/F_H = m
+  torque: float   # tau_R/tau_H = l m
+  speed: float    # V_R/V_H = sqrt(l)
+  rate: float     # v_R/v_H = 1/sqrt(l)
+
+
+def ratios(leg_length: float, mass: float, human: HumanModel) -> Ratios:
+  l = leg_length / human.leg_length
+  m = mass / human.mass
+  return Ratios(length=l, mass=m, time=math.sqrt(l), force=m, torque=l * m,
+                speed=math.sqrt(l), rate=1.0 / math.sqrt(l))
+
+
+def scale_muscle(spec: MuscleSpec, r: Ratios) -> MuscleSpec:
+  """MODEL §2: F_max *= m; l_opt, l_slack, r_0 *= l; v_max [l_opt/s] *= 1/sqrt(l); mass *= m.
+
+  Angles, rho and lambda are unchanged.
+  """
+  joints = tuple((j, s, r0 * r.length, phi_max, phi_ref, rho)
+                 for (j, s, r0, phi_max, phi_ref, rho) in spec.joints)
+  return dataclasses.replace(
+      spec, F_max=spec.F_max * r.force, v_max=spec.v_max * r.rate,
+      l_opt=spec.l_opt * r.length, l_slack=spec.l_slack * r.length,
+      mass=spec.mass * r.mass, joints=joints)

@@ -1,0 +1,249 @@
+"""The whole walking system as one state pytree and one pure step.
+
+One step, in order (PROTOTYPE-NOTES.md: the contact must see this step's kinematics):
+ 1. physics.observe: kinematics, sole points, contact forces, foot loads
+ 2. muscle outputs at the current state; the sensor sample goes into the delay line
+ 3. gait state machine from the loads (gait_state.py)
+ 4. stimulations: leg reflexes from delayed sensors (reflex.py), arm P control
+    (upper_body.py); muscles advance (muscle.py)
+ 5. torque references: muscle torques on the legs (faded in after initiation.py's
+    impedance phase), trunk PD, arm muscle torques
+ 6. SEA low-level control (actuator.py) gives the joint torques, plus soft joint limits
+ 7. physics.integrate, metabolic energy (energy.py), falling (fall.py)
+A fallen particle's state is frozen, so it stays finite and its metrics stay put.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxwalk import (actuator, contact, delay, energy, fall, gait_state, geometry,
+                     initiation, muscle, physics, reflex, upper_body)
+from jaxwalk.geometry import LEG_MUSCLES
+
+# Sensor sample layout: per leg (L then R) 7 forces F/F_max, 7 lengths l_ce/l_opt, knee
+# angle, knee rate, foot load; then pelvis pitch and pitch rate.
+_PER_LEG = 2 * len(LEG_MUSCLES) + 3
+N_SIGNALS = 2 * _PER_LEG + 2
+# Delay class of each leg muscle (MODEL §5): long SOL, TA, GAS; medium VAS; short HAM, GLU, HFL.
+_MUSCLE_DELAY = {"SOL": "long", "TA": "long", "GAS": "long", "VAS": "medium",
+                 "HAM": "short", "GLU": "short", "HFL": "short"}
+RECENTER = 1.0   # [m] shift the world back by whole metres to keep float32 x small
+
+
+def sensor_delays(human, time_scale: float, dt: float) -> np.ndarray:
+  """Delay in steps of every signal of the sensor sample."""
+  secs = {"long": human.delay_long, "medium": human.delay_medium, "short": human.delay_short}
+  steps = {k: max(1, int(round(v * time_scale / dt))) for k, v in secs.items()}
+  leg = [steps[_MUSCLE_DELAY[m]] for m in LEG_MUSCLES] * 2 + [steps["medium"]] * 2 + [steps["short"]]
+  return np.array(leg * 2 + [steps["short"]] * 2, np.int32)
+
+
+class WalkerState(NamedTuple):
+  qpos: jax.Array
+  qvel: jax.Array
+  sea: actuator.SeaState
+  muscle: muscle.MuscleState
+  contact: contact.ContactState
+  gait: gait_state.GaitState
+  delay: delay.DelayLine
+  step: jax.Array          # int32 steps simulated
+  x_shift: jax.Array       # int32 whole metres the world was shifted back
+  alive: jax.Array         # bool: not fallen, not diverged, not past the end
+  fell: jax.Array          # bool
+  diverged: jax.Array      # bool
+  steps_alive: jax.Array   # int32
+  energy: jax.Array        # metabolic energy after initiation [J]
+  x_start: jax.Array       # COM x at t = 0 (absolute) [m]
+  x_init_end: jax.Array    # COM x at the end of initiation [m]
+  x_last: jax.Array        # COM x at the last alive step [m]
+
+
+class StepInfo(NamedTuple):
+  """What one step exposes for recording (all for the state before the step)."""
+  time: jax.Array
+  qpos: jax.Array           # (nq,), x absolute
+  qvel: jax.Array
+  torque: jax.Array         # (11,) joint torques delivered by the actuators [Nm]
+  torque_ref: jax.Array     # (11,) references sent to the low-level controllers
+  foot_force: jax.Array     # (2, 2) per foot (Fx, Fz) [N]
+  stim: jax.Array           # (22,)
+  act: jax.Array            # (22,)
+  muscle_force: jax.Array   # (22,)
+  metabolic_power: jax.Array  # [W], all muscles
+  stance: jax.Array         # (2,) bool
+  com: jax.Array            # (3,) absolute x
+
+
+def _leg_sensor_sample(force_norm, length_norm, phi_k, dphi_k, load):
+  return jnp.concatenate([force_norm, length_norm, jnp.stack([phi_k, dphi_k, load])])
+
+
+def _split_leg(sample):
+  n = len(LEG_MUSCLES)
+  return sample[:n], sample[n:2 * n], sample[2 * n], sample[2 * n + 1], sample[2 * n + 2]
+
+
+def _muscle_lengths(robot, qpos):
+  phi = geometry.muscle_angles(robot.geometry, qpos[robot.muscle_dof])
+  return phi, geometry.mtu_lengths(robot.geometry, phi, robot.muscles.l_opt, robot.muscles.l_slack)
+
+
+def init(robot, params, qvel0=None) -> WalkerState:
+  """Standing still on the ground, muscles at rest at S_MIN, springs carrying nothing."""
+  qpos = jnp.asarray(robot.qpos0, jnp.float32)
+  qvel = jnp.zeros_like(qpos) if qvel0 is None else qvel0
+  n_pts = len(robot.physics.site_ids)
+  cstate = contact.init(n_pts)
+  obs, _ = physics.observe(robot.physics, qpos, qvel, cstate, contact.flat_ground_height, robot.contact)
+  _, l_mtu = _muscle_lengths(robot, qpos)
+  mstate = muscle.init(l_mtu, robot.reflex.s_min, robot.muscles, robot.hill)
+  q_act = qpos[robot.act_dof]
+  sea = actuator.sea_init(q_act, jnp.zeros_like(q_act), robot.sea)
+  sample = _sensor_sample(robot, qpos, qvel, mstate, l_mtu, obs.foot_load)
+  x0 = obs.com[0]
+  return WalkerState(
+      qpos=qpos, qvel=qvel, sea=sea, muscle=mstate, contact=cstate, gait=gait_state.init(0),
+      delay=delay.init(sample, robot.delay_length), step=jnp.int32(0), x_shift=jnp.int32(0),
+      alive=jnp.bool_(True), fell=jnp.bool_(False), diverged=jnp.bool_(False),
+      steps_alive=jnp.int32(0), energy=jnp.float32(0.0), x_start=x0, x_init_end=x0, x_last=x0)
+
+
+def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
+  if out is None:
+    out = muscle.output(mstate, l_mtu, robot.muscles, robot.hill)
+  n = len(LEG_MUSCLES)
+  f_norm = out.force / robot.muscles.F_max
+  l_norm = mstate.l_ce / robot.muscles.l_opt
+  legs = []
+  for side in range(2):
+    knee = robot.dof[("knee_L", "knee_R")[side]]
+    phi_k = jnp.pi - qpos[knee]
+    dphi_k = -qvel[knee]
+    sl = slice(side * n, (side + 1) * n)
+    legs.append(_leg_sensor_sample(f_norm[sl], l_norm[sl], phi_k, dphi_k, load[side]))
+  pitch = robot.dof["root_pitch"]
+  return jnp.concatenate(legs + [jnp.stack([qpos[pitch], qvel[pitch]])])
+
+
+def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obstacles,
+         n_steps: int):
+  """Advance one step.  Returns (next state, StepInfo)."""
+  dt = robot.dt
+  pm = robot.physics
+  shift = s.x_shift.astype(jnp.float32) * RECENTER
+  ground_fn = lambda x: contact.ground_height(x + shift, ground)
+  obs, cstate = physics.observe(pm, s.qpos, s.qvel, s.contact, ground_fn, robot.contact)
+  t = s.step.astype(jnp.float32) * dt
+
+  # Muscles at the current state, sensors into the delay line.
+  phi, l_mtu = _muscle_lengths(robot, s.qpos)
+  out = muscle.output(s.muscle, l_mtu, robot.muscles, robot.hill)
+  sample = _sensor_sample(robot, s.qpos, s.qvel, s.muscle, l_mtu, obs.foot_load, out)
+  line = delay.push(s.delay, sample)
+  delayed = delay.read(line, robot.delays)
+
+  # Gait state from this step's loads and ankle angles.
+  ankles = s.qpos[np.array([robot.dof["ankle_L"], robot.dof["ankle_R"]])]
+  gait = gait_state.step(robot.gait, s.gait, obs.foot_load, ankles, s.step)
+  trailing = gait_state.trailing_double_support(gait)
+
+  # Initiation torques (impedance) for the legs.
+  q = s.qpos
+  leg_dofs = robot.act_dof[:6]
+  q_leg = q[leg_dofs].reshape(2, 3)
+  qd_leg = s.qvel[leg_dofs].reshape(2, 3)
+  ankle_x = 0.5 * (obs.data.xpos[robot.mj_model.body("foot_L").id, 0]
+                   + obs.data.xpos[robot.mj_model.body("foot_R").id, 0])
+  legs_init = initiation.leg_torques(q_leg, qd_leg, obs.com[0] - ankle_x, obs.com_vel[0], t,
+                                     params.x_ref_end, robot.init)
+
+  # Leg stimulations: reflexes on delayed sensors; during initiation an inverse muscle
+  # model makes the muscles carry the impedance torques instead.
+  theta, dtheta = delayed[-2], delayed[-1]
+  lever = geometry.lever_arms(robot.geometry, phi)
+  f_l = muscle.force_length(s.muscle.l_ce, robot.muscles.l_opt, robot.hill)
+  initiating = t < robot.init.duration
+  n = len(LEG_MUSCLES)
+  stims = []
+  for side in range(2):
+    f, l, phi_k, dphi_k, load = _split_leg(delayed[side * _PER_LEG:(side + 1) * _PER_LEG])
+    sens = reflex.LegSensors(force=f, length=l, phi_k=phi_k, dphi_k=dphi_k, theta=theta,
+                             dtheta=dtheta, load=load)
+    reflexes = reflex.leg_stimulations(params, sens, robot.reflex, gait.stance[side], trailing[side])
+    sl, jl = slice(side * n, (side + 1) * n), slice(side * 3, side * 3 + 3)
+    inverse = initiation.inverse_stimulations(
+        legs_init[side], lever[sl, jl], f_l[sl], robot.muscles.F_max[sl],
+        robot.geometry.angle_sign[jl], robot.reflex.s_min, robot.reflex.s_max)
+    stims.append(jnp.where(initiating, inverse, reflexes))
+  # Arms: P control of the shoulder (against the hips) and the elbow.
+  cfg = robot.cfg
+  sh_l, sh_r = upper_body.shoulder_references(q[robot.dof["hip_L"]], q[robot.dof["hip_R"]],
+                                              cfg.shoulder_gain)
+  for side, sh_ref in (("L", sh_l), ("R", sh_r)):
+    arm = np.array([robot.dof[f"shoulder_{side}"], robot.dof[f"elbow_{side}"]])
+    q_arm = q[arm] + cfg.arm_kd * s.qvel[arm]   # predicted angle: damps the P loop
+    ref = jnp.stack([sh_ref, jnp.float32(cfg.elbow_ref)])
+    stims.append(upper_body.arm_stimulations(q_arm, ref, cfg.arm_kp, robot.reflex.s_min,
+                                             robot.reflex.s_max))
+  stim = jnp.concatenate(stims)
+  mstate = muscle.advance(s.muscle, out, stim, robot.muscles, dt, robot.tau_activation,
+                          robot.reflex.s_min, robot.reflex.s_max)
+
+  # Torque references in ACTUATORS order.
+  tau_muscle = geometry.joint_torques(robot.geometry, phi, out.force)   # MUSCLE_JOINTS order
+  legs_muscle = tau_muscle[:6].reshape(2, 3)
+  w = initiation.reflex_weight(t, robot.init)
+  legs = w * legs_muscle + (1.0 - w) * legs_init
+  trunk = upper_body.trunk_torque(q[robot.dof["trunk"]], s.qvel[robot.dof["trunk"]],
+                                  cfg.trunk_ref, cfg.trunk_kp, cfg.trunk_kd)
+  torque_ref = jnp.concatenate([legs.reshape(6), trunk[None], tau_muscle[6:]])
+
+  # Actuators and passive limits.
+  q_act, qd_act = q[robot.act_dof], s.qvel[robot.act_dof]
+  sea, t_load = actuator.sea_step(s.sea, torque_ref, q_act, qd_act, robot.sea, dt)
+  lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+  over = jnp.maximum(q_act - hi, 0.0) + jnp.minimum(q_act - lo, 0.0)
+  t_limit = jnp.where(over != 0.0, -cfg.limit_stiffness * over - cfg.limit_damping * qd_act, 0.0)
+  qfrc = jnp.zeros_like(s.qvel).at[robot.act_dof].set(t_load + t_limit)
+  qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
+
+  # Energy (after initiation), falling, bookkeeping.
+  power = jnp.sum(energy.metabolic_rate(stim, s.muscle.act, s.muscle.l_ce / robot.muscles.l_opt,
+                                        out.v_ce, out.f_ce, out.f_iso, robot.muscles.mass,
+                                        robot.muscles.lam))
+  com_x = obs.com[0] + shift
+  fallen = fall.has_fallen(obs.pelvis[2], q[robot.dof["root_pitch"]], robot.fall)
+  diverged = fall.has_diverged(qpos, qvel, robot.fall)
+  alive = s.alive & ~fallen & ~diverged
+  walking = t >= robot.init.duration
+  next_step = s.step + 1
+  new_alive = alive & (next_step < n_steps)
+
+  # Re-centre by whole metres once the pelvis is a metre ahead.
+  do_shift = qpos[0] > RECENTER
+  qpos = qpos.at[0].add(jnp.where(do_shift, -RECENTER, 0.0))
+  cstate = cstate._replace(anchor=cstate.anchor - jnp.where(do_shift, RECENTER, 0.0))
+
+  new = WalkerState(
+      qpos=qpos, qvel=qvel, sea=sea, muscle=mstate, contact=cstate, gait=gait, delay=line,
+      step=next_step, x_shift=s.x_shift + do_shift.astype(jnp.int32), alive=new_alive,
+      fell=s.fell | (s.alive & fallen), diverged=s.diverged | (s.alive & diverged),
+      steps_alive=s.steps_alive + alive.astype(jnp.int32),
+      energy=s.energy + jnp.where(alive & walking, power * dt, 0.0),
+      x_start=s.x_start,
+      x_init_end=jnp.where(s.step == robot.steps(robot.init.duration), com_x, s.x_init_end),
+      x_last=jnp.where(alive, com_x, s.x_last))
+  # Freeze a particle that is no longer alive: keep its last state, finite and unchanged.
+  new = jax.tree_util.tree_map(lambda a, b: jnp.where(s.alive, a, b), new, s)
+
+  info = StepInfo(
+      time=t, qpos=s.qpos.at[0].add(shift), qvel=s.qvel, torque=t_load, torque_ref=torque_ref,
+      foot_force=jnp.stack([obs.forces.fx @ physics.foot_matrix(pm), obs.foot_load], axis=-1),
+      stim=stim, act=s.muscle.act, muscle_force=out.force, metabolic_power=power,
+      stance=gait.stance, com=obs.com.at[0].add(shift))
+  return new, info

@@ -1,0 +1,83 @@
+"""Actuators and low-level control (MODEL.md §8, Tables B.1/B.2)."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxwalk import actuator
+
+# CoMan type 2 (HipPitch, KneePitch, FootPitch), Table B.2.
+J_M, K_R, BEMF, K_S, D_S = 0.1387, 6.175, 25.52, 395.46, 0.198
+
+
+def _params(bandwidth=30.0, zeta=0.7, compensate=True):
+  kp, kd = actuator.design_gains(J_M, K_R, BEMF, K_S, D_S, bandwidth, zeta, compensate)
+  a = lambda v: jnp.asarray([v], jnp.float32)
+  return actuator.SeaParams(a(J_M), a(K_R), a(BEMF), a(K_S), a(D_S), a(kp), a(kd),
+                            a(1.0 if compensate else 0.0)), kp, kd
+
+
+def test_spring_torque_by_hand():
+  p, *_ = _params()
+  s = actuator.SeaState(theta_m=jnp.asarray([0.1]), omega_m=jnp.asarray([2.0]))
+  t = actuator.sea_load_torque(s, jnp.asarray([0.05]), jnp.asarray([1.0]), p)
+  assert float(t[0]) == pytest.approx(K_S * 0.05 + D_S * 1.0, rel=1e-6)
+
+
+def test_gain_design_places_the_motor_loop():
+  _, kp, kd = _params(30.0, 0.7, True)
+  w = 2 * math.pi * 30.0
+  assert K_S + K_R * kp == pytest.approx(J_M * w * w, rel=1e-9)
+  assert D_S + K_R * kd == pytest.approx(2 * 0.7 * w * J_M, rel=1e-9)
+  # Without compensation the back-EMF already damps: kd only adds what is missing.
+  _, _, kd_raw = _params(30.0, 0.7, False)
+  assert D_S + K_R * kd_raw + BEMF == pytest.approx(2 * 0.7 * w * J_M, rel=1e-9)
+
+
+def test_torque_step_is_tracked_with_the_link_held():
+  p, *_ = _params()
+  dt = 5e-4
+  s = actuator.sea_init(jnp.zeros(1), jnp.zeros(1), p)
+  ref = jnp.asarray([20.0])
+  step = jax.jit(lambda s: actuator.sea_step(s, ref, jnp.zeros(1), jnp.zeros(1), p, dt))
+  torques = []
+  for _ in range(400):   # 0.2 s
+    s, t = step(s)
+    torques.append(float(t[0]))
+  assert torques[-1] == pytest.approx(20.0, rel=1e-3)
+  # 30 Hz design, damping 0.7: within 5% by 40 ms.
+  assert abs(torques[80] - 20.0) < 1.0
+
+
+def test_back_emf_costs_torque_without_compensation():
+  # Link moving at 2 rad/s: the uncompensated motor loses (k^2/R) w to back-EMF until its
+  # position loop catches up; the compensated one tracks the reference.
+  dt = 5e-4
+  out = {}
+  for comp in (True, False):
+    p, *_ = _params(compensate=comp)
+    s = actuator.sea_init(jnp.zeros(1), jnp.asarray([10.0]), p)
+    s = s._replace(omega_m=jnp.asarray([2.0]))
+    q = jnp.zeros(1)
+    for _ in range(200):
+      s, t = actuator.sea_step(s, jnp.asarray([10.0]), q, jnp.asarray([2.0]), p, dt)
+      q = q + 2.0 * dt
+    out[comp] = float(t[0])
+  assert out[True] == pytest.approx(10.0, abs=0.2)
+  assert out[False] < 9.5
+
+
+def test_dc_motor_equation():
+  p = actuator.DcParams(k_over_R=jnp.float32(4.3 / 6.44), bemf=jnp.float32(4.3 ** 2 / 6.44),
+                        compensate=jnp.float32(0.0))
+  # Table B.1 type 1 (k = 4.3 Nm/A, R = 6.44 ohm): 12 V at 1 rad/s.
+  t = actuator.dc_torque(12.0, 1.0, p)
+  assert float(t) == pytest.approx(4.3 / 6.44 * 12 - 4.3 ** 2 / 6.44 * 1.0, rel=1e-6)
+  v = actuator.dc_voltage(2.0, 0.0, p)
+  assert float(actuator.dc_torque(v, 0.0, p)) == pytest.approx(2.0, rel=1e-6)
+  pc = p._replace(compensate=jnp.float32(1.0))
+  v = actuator.dc_voltage(2.0, 3.0, pc)
+  assert float(actuator.dc_torque(v, 3.0, pc)) == pytest.approx(2.0, rel=1e-5)

@@ -1,0 +1,70 @@
+"""Stance/swing state machine (MODEL.md §5) and the sensory delay line."""
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxwalk import delay, gait_state
+from jaxwalk.gait_state import GaitParams
+
+P = GaitParams(threshold=20.0, min_stance_steps=3, min_swing_steps=2, max_ankle=0.6)
+
+
+def _run(loads, ankles=None):
+  s = gait_state.init(0)
+  out = []
+  for i, load in enumerate(loads):
+    ank = jnp.zeros(2) if ankles is None else jnp.asarray(ankles[i])
+    s = gait_state.step(P, s, jnp.asarray(load, jnp.float32), ank, jnp.int32(i + 10))
+    out.append(s)
+  return out
+
+
+def test_swing_needs_unloading_and_minimum_stance():
+  # The left foot unloads at once, but the stance must have lasted more than 3 steps:
+  # phase_steps is 0, 1, 2, 3 on the first four steps, 4 > 3 on the fifth.
+  seq = _run([[0.0, 300.0]] * 6)
+  stance_left = [bool(s.stance[0]) for s in seq]
+  assert stance_left == [True, True, True, True, False, False]
+  assert int(seq[-1].swings[0]) == 1 and int(seq[-1].swings[1]) == 0
+
+
+def test_stance_needs_load_minimum_swing_and_ankle():
+  loads = [[0.0, 300.0]] * 5 + [[100.0, 300.0]] * 6
+  seq = _run(loads)
+  left = [bool(s.stance[0]) for s in seq]
+  # Swing from index 4; loaded from index 5, touchdown once the swing lasted > 2 steps
+  # (phase_steps 0, 1, 2 at indices 5, 6, 7; 3 at index 8).
+  assert left[4:8] == [False] * 4
+  assert left[8] is True
+  # A strongly plantarflexed ankle (>= 0.6 rad) blocks touchdown.
+  ankles = [[0.0, 0.0]] * 5 + [[0.7, 0.0]] * 6
+  seq = _run(loads, ankles)
+  assert not any(bool(s.stance[0]) for s in seq[4:])
+
+
+def test_load_at_threshold_counts_as_stance():
+  seq = _run([[0.0, 300.0]] * 5 + [[20.0, 300.0]] * 5)
+  assert bool(seq[-1].stance[0])
+
+
+def test_trailing_leg_is_the_one_that_landed_first():
+  s = gait_state.init(0)
+  assert list(np.asarray(gait_state.trailing_double_support(s))) == [True, False]
+  s = gait_state.init(1)
+  assert list(np.asarray(gait_state.trailing_double_support(s))) == [False, True]
+  s = s._replace(stance=jnp.asarray([True, False]))
+  assert not np.any(np.asarray(gait_state.trailing_double_support(s)))
+
+
+def test_delay_line_returns_samples_from_the_past():
+  line = delay.init(jnp.zeros(3), length=5)
+  for k in range(1, 8):
+    line = delay.push(line, jnp.asarray([k, 10 * k, 100 * k], jnp.float32))
+  # Newest is 7; delays 0, 2, 4 give 7, 50, 300.
+  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([0, 2, 4]))), [7, 50, 300])
+
+
+def test_delay_line_starts_filled_with_initial_sample():
+  line = delay.init(jnp.asarray([1.0, 2.0]), length=4)
+  line = delay.push(line, jnp.asarray([5.0, 6.0]))
+  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([1, 3]))), [1.0, 2.0])
