@@ -41,6 +41,9 @@ class Checkpoints:
     except Exception as e:  # noqa: BLE001 -- orbax raises many kinds; all mean unreadable
       raise ConfigError(f"checkpoint {where} is unreadable ({_first_line(e)})") from None
     saved = (meta or {}).get("identity")
+    if saved is not None:
+      from jaxwalk.run import LEGACY_DEFAULTS
+      saved = {**LEGACY_DEFAULTS, **saved}
     if saved != identity:
       diff = sorted(k for k in set(saved or {}) | set(identity)
                     if (saved or {}).get(k) != identity.get(k))

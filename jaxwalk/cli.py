@@ -49,6 +49,8 @@ def parse_speeds(text: str) -> list[float]:
       speeds = [round(lo + k * step, 6) for k in range(n + 1)]
     else:
       speeds = [float(p) for p in text.split(",") if p.strip()]
+  except ConfigError:
+    raise
   except ValueError:
     raise ConfigError(f"speed range {text!r}: expected LOW:HIGH[:STEP] or a comma list of m/s") from None
   if not speeds:
@@ -89,7 +91,7 @@ def rollout(robot: str = typer.Option("coman", help="robot name under robots/ or
 
 def _progress_printer(cfg, total: int, start: int):
   from rich.console import Console
-  console = Console(stderr=True, highlight=False)
+  console = Console(stderr=True, highlight=False, soft_wrap=True)
 
   def show(rows):
     for row in rows:
@@ -125,43 +127,85 @@ def _init_vector(init: str, r) -> tuple:
   return tuple(float(v) for v in load_params_file(init, r.space))
 
 
+def _resume(run_dir, given: dict, generations, checkpoint_every):
+  """Re-open a run folder; options given on the command line must match its config."""
+  import dataclasses
+  from jaxwalk.run import Run
+  run = Run(run_dir, None, resume=True, command=_command(), checkpoint_every=checkpoint_every)
+  stored = dataclasses.asdict(run.cfg)
+  clash = [k for k, v in given.items() if v is not None and stored.get(k) != v]
+  if clash:
+    run.close()
+    raise ConfigError(f"{run_dir} was started with other settings ({', '.join(f'--{k}' for k in clash)} "
+                      "differ); resume it without them or start a new run")
+  if generations is not None and generations != run.cfg.generations:
+    run.cfg = dataclasses.replace(run.cfg, generations=generations)
+    run.opt.cfg = run.cfg
+    run._write_config()
+  return run
+
+
+def _new_config(robot, targets, *, seed, repeats, popsize, generations, duration, sigma, init,
+                reevaluations):
+  from jaxwalk.optimizer import OptimizerConfig, RunSpec
+  from jaxwalk.robot import load_robot
+  r = load_robot(robot)
+  if duration <= r.init.duration:
+    raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+  for v in targets:
+    if v is not None and not 0.0 < v < 5.0:
+      raise ConfigError(f"--speed {v:g} is not a walking speed (0 < v < 5 m/s)")
+  if not 0.0 < sigma <= 1.0:
+    raise ConfigError(f"--sigma {sigma:g} must be in (0, 1] (the search box is [0, 1])")
+  runs = tuple(RunSpec(v, seed + k) for v in targets for k in range(repeats))
+  return r, OptimizerConfig(robot=str(r.cfg.folder), runs=runs, popsize=popsize,
+                            generations=generations, duration=duration, sigma=sigma, init=init,
+                            init_params=_init_vector(init, r), reevaluations=reevaluations)
+
+
+_RUN_OPTIONS = dict(
+    popsize=typer.Option(None, min=4, help="particles per run [100]"),
+    generations=typer.Option(None, min=1, help="generation budget [200]; on --resume, a new budget"),
+    duration=typer.Option(None, help="simulated seconds per rollout [60]"),
+    seed=typer.Option(None, help="random seed [0]"),
+    sigma=typer.Option(None, help="initial CMA-ES step in the unit box [0.2]"),
+    init=typer.Option(None, help="start of the search: gh10, mid or a params JSON [gh10]"),
+    checkpoint_every=typer.Option(1, min=1, help="generations between checkpoints"),
+    reevaluations=typer.Option(3, min=0, help="noisy re-runs of each best at the end"),
+    stop_after=typer.Option(None, help="stop (resumably) after this many generations"),
+    time_budget=typer.Option(None, help="stop (resumably) before this many seconds pass"),
+)
+
+
 @app.command()
 def optimize(robot: str = typer.Option("coman", help="robot name under robots/ or a robot folder"),
-             speed: Optional[float] = typer.Option(None, help="target speed [m/s] (adds stage 3 and 4)"),
-             popsize: int = typer.Option(100, min=4),
-             generations: int = typer.Option(200, min=1),
-             duration: float = typer.Option(60.0, help="simulated seconds per rollout"),
-             seed: int = typer.Option(0),
-             sigma: float = typer.Option(0.2, help="initial CMA-ES step in the unit box"),
-             init: str = typer.Option("gh10", help="start of the search: gh10, mid or a params JSON"),
+             speed: Optional[float] = typer.Option(None, help="target speed [m/s] (adds stages 3 and 4)"),
+             popsize: Optional[int] = _RUN_OPTIONS["popsize"],
+             generations: Optional[int] = _RUN_OPTIONS["generations"],
+             duration: Optional[float] = _RUN_OPTIONS["duration"],
+             seed: Optional[int] = _RUN_OPTIONS["seed"],
+             sigma: Optional[float] = _RUN_OPTIONS["sigma"],
+             init: Optional[str] = _RUN_OPTIONS["init"],
              out: Optional[pathlib.Path] = typer.Option(None, help="run folder (default runs/ROBOT-...)"),
              resume: Optional[pathlib.Path] = typer.Option(None, help="continue the run in this folder"),
-             checkpoint_every: int = typer.Option(1, min=1, help="generations between checkpoints"),
-             stop_after: Optional[int] = typer.Option(None, help="stop (resumably) after this many generations"),
-             time_budget: Optional[float] = typer.Option(None, help="stop (resumably) before this many seconds pass")):
+             checkpoint_every: int = _RUN_OPTIONS["checkpoint_every"],
+             reevaluations: int = _RUN_OPTIONS["reevaluations"],
+             stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
+             time_budget: Optional[float] = _RUN_OPTIONS["time_budget"]):
   """CMA-ES over the 20 open parameters, checkpointed every generation."""
   try:
-    from jaxwalk.optimizer import OptimizerConfig, RunSpec
-    from jaxwalk.robot import load_robot
     from jaxwalk.run import Run
     if resume is not None:
-      run = Run(resume, None, resume=True, command=_command(), checkpoint_every=checkpoint_every)
-      if generations != 200 and generations != run.cfg.generations:
-        import dataclasses
-        run.cfg = dataclasses.replace(run.cfg, generations=generations)
-        run._write_config()
+      run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
+                    generations, checkpoint_every)
     else:
-      r = load_robot(robot)
-      if duration <= r.init.duration:
-        raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
-      if speed is not None and not 0.0 < speed < 5.0:
-        raise ConfigError(f"--speed {speed:g} is not a walking speed (0 < v < 5 m/s)")
-      if not 0.0 < sigma <= 1.0:
-        raise ConfigError(f"--sigma {sigma:g} must be in (0, 1] (the search box is [0, 1])")
-      cfg = OptimizerConfig(robot=str(r.cfg.folder), runs=(RunSpec(speed, seed),), popsize=popsize,
-                            generations=generations, duration=duration, sigma=sigma, init=init,
-                            init_params=_init_vector(init, r))
-      name = out or pathlib.Path("runs") / f"{r.name}-{'natural' if speed is None else f'v{speed:g}'}-s{seed}"
+      r, cfg = _new_config(robot, [speed], seed=0 if seed is None else seed, repeats=1,
+                           popsize=popsize or 100, generations=generations or 200,
+                           duration=60.0 if duration is None else duration,
+                           sigma=0.2 if sigma is None else sigma, init=init or "gh10",
+                           reevaluations=reevaluations)
+      tag = "natural" if speed is None else f"v{speed:g}"
+      name = out or pathlib.Path("runs") / f"{r.name}-{tag}-s{cfg.runs[0].seed}"
       run = Run(name, cfg, command=_command(), checkpoint_every=checkpoint_every)
   except ConfigError as e:
     _fail(str(e))
@@ -179,34 +223,32 @@ def sweep(robot: str = typer.Option("coman", help="robot name under robots/ or a
           speeds: str = typer.Option("0.5:0.9", help="LOW:HIGH[:STEP] (step 0.1) or a comma list [m/s]"),
           natural: bool = typer.Option(False, help="also optimize at natural speed (no target)"),
           repeats: int = typer.Option(1, min=1, help="independent runs per speed (the thesis ran 4)"),
-          popsize: int = typer.Option(100, min=4),
-          generations: int = typer.Option(200, min=1),
-          duration: float = typer.Option(60.0),
-          seed: int = typer.Option(0),
-          sigma: float = typer.Option(0.2),
-          init: str = typer.Option("gh10", help="start of every run: gh10, mid or a params JSON"),
+          popsize: Optional[int] = _RUN_OPTIONS["popsize"],
+          generations: Optional[int] = _RUN_OPTIONS["generations"],
+          duration: Optional[float] = _RUN_OPTIONS["duration"],
+          seed: Optional[int] = _RUN_OPTIONS["seed"],
+          sigma: Optional[float] = _RUN_OPTIONS["sigma"],
+          init: Optional[str] = _RUN_OPTIONS["init"],
           out: Optional[pathlib.Path] = typer.Option(None, help="sweep folder (default sweeps/ROBOT-LOW-HIGH)"),
           resume: Optional[pathlib.Path] = typer.Option(None, help="continue the sweep in this folder"),
-          checkpoint_every: int = typer.Option(1, min=1),
-          stop_after: Optional[int] = typer.Option(None),
-          time_budget: Optional[float] = typer.Option(None)):
+          checkpoint_every: int = _RUN_OPTIONS["checkpoint_every"],
+          reevaluations: int = _RUN_OPTIONS["reevaluations"],
+          stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
+          time_budget: Optional[float] = _RUN_OPTIONS["time_budget"]):
   """Optimize at every target speed at once: all runs share one batched rollout per generation."""
   try:
-    from jaxwalk.optimizer import OptimizerConfig, RunSpec
-    from jaxwalk.robot import load_robot
     from jaxwalk.run import Run
     if resume is not None:
-      run = Run(resume, None, resume=True, command=_command(), checkpoint_every=checkpoint_every)
+      run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
+                    generations, checkpoint_every)
     else:
       values = parse_speeds(speeds)
-      r = load_robot(robot)
-      if duration <= r.init.duration:
-        raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
-      targets = ([None] if natural else []) + values
-      runs = tuple(RunSpec(v, seed + k) for v in targets for k in range(repeats))
-      cfg = OptimizerConfig(robot=str(r.cfg.folder), runs=runs, popsize=popsize,
-                            generations=generations, duration=duration, sigma=sigma, init=init,
-                            init_params=_init_vector(init, r))
+      r, cfg = _new_config(robot, ([None] if natural else []) + values,
+                           seed=0 if seed is None else seed, repeats=repeats,
+                           popsize=popsize or 100, generations=generations or 200,
+                           duration=60.0 if duration is None else duration,
+                           sigma=0.2 if sigma is None else sigma, init=init or "gh10",
+                           reevaluations=reevaluations)
       name = out or pathlib.Path("sweeps") / f"{r.name}-{values[0]:g}-{values[-1]:g}"
       run = Run(name, cfg, command=_command(), checkpoint_every=checkpoint_every)
   except ConfigError as e:
@@ -216,12 +258,96 @@ def sweep(robot: str = typer.Option("coman", help="robot name under robots/ or a
                 f"in one batch, generation {run.generation}/{run.cfg.generations}")
   try:
     results = _run_optimizer(run, console, show, stop_after, time_budget)
-    if results is not None:
+    if results is not None and len(results) > 1:
       from jaxwalk.sweep import write_summary
-      path = write_summary(run.dir, results)
-      console.print(f"wrote {path}")
+      console.print(f"wrote {write_summary(run.dir, results)}")
   finally:
     run.close()
+
+
+def _params_source(source: str, robot_option: str | None):
+  """(robot, params) from a params JSON (its 'robot' key picks the robot), 'mid'/'gh10', or a
+  run folder (its best.json)."""
+  from jaxwalk.params import load_params_file
+  from jaxwalk.robot import load_robot
+  path = pathlib.Path(source)
+  if path.is_dir():
+    if not (path / "best.json").is_file():
+      raise ConfigError(f"{path}: no best.json (an unfinished run? use 'jaxwalk best {path} --out FILE')")
+    path = path / "best.json"
+  name = robot_option
+  if name is None and path.is_file():
+    try:
+      name = json.loads(path.read_text()).get("robot")
+    except (json.JSONDecodeError, AttributeError):
+      name = None
+  r = load_robot(name or "coman")
+  return r, load_params_file(path if path.is_file() else source, r.space)
+
+
+@app.command()
+def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or a run folder"),
+           robot: Optional[str] = typer.Option(None, help="robot (default: the file's 'robot', else coman)"),
+           out: pathlib.Path = typer.Option(pathlib.Path("out/report"), help="output folder"),
+           duration: float = typer.Option(60.0),
+           compare: Optional[list[str]] = typer.Option(None, "--compare", help="more params files to overlay"),
+           video: bool = typer.Option(True, "--video/--no-video")):
+  """Gait analysis report (thesis chapter 5): HTML, figures, video and JSON."""
+  try:
+    r, x = _params_source(source, robot)
+    others = [_params_source(c, None) for c in compare or []]
+    if duration <= r.init.duration:
+      raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+  except ConfigError as e:
+    _fail(str(e))
+  from jaxwalk import report as rep
+  if others:
+    entries = [(src, rr, xx) for src, (rr, xx) in zip([source, *compare], [(r, x), *others])]
+    page = rep.write_comparison(entries, out, duration=duration)
+  else:
+    page = rep.write_report(r, x, out, duration=duration, title=f"{r.name}: {source}", video=video)
+    for line in rep.summary_lines(json.loads((page.parent / "report.json").read_text())):
+      typer.echo(line)
+  typer.echo(f"wrote {page}")
+
+
+@app.command()
+def demo(params: str = typer.Option("robots/coman/params/natural.json", help="params JSON or run folder"),
+         robot: Optional[str] = typer.Option(None),
+         out: pathlib.Path = typer.Option(pathlib.Path("out")),
+         duration: float = typer.Option(60.0)):
+  """Replay a gait for 60 s: metrics, strides, a joint-angle plot, an image strip and a video."""
+  try:
+    r, x = _params_source(params, robot)
+    if duration <= r.init.duration:
+      raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+  except ConfigError as e:
+    _fail(str(e))
+  from jaxwalk.demo import run_demo
+  typer.echo(f"replaying {params} on {r.name} for {duration:g} s")
+  run_demo(r, x, out, duration=duration, echo=typer.echo)
+
+
+@app.command()
+def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder"),
+         run: int = typer.Option(0, help="which run of a sweep"),
+         out: Optional[pathlib.Path] = typer.Option(None, help="write the parameters here (JSON)")):
+  """Best parameters so far of a (possibly unfinished) run, from its latest checkpoint."""
+  try:
+    from jaxwalk.run import snapshot_best
+    snaps = snapshot_best(run_dir)
+    if not 0 <= run < len(snaps):
+      raise ConfigError(f"--run {run}: {run_dir} holds runs 0..{len(snaps) - 1}")
+  except ConfigError as e:
+    _fail(str(e))
+  text = json.dumps(snaps[run], indent=1)
+  if out is None:
+    typer.echo(text)
+  else:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text + "\n")
+    typer.echo(f"wrote {out} (generation {snaps[run]['generation']}, "
+               f"best fitness {snaps[run]['best_fitness_during_search']:.2f})")
 
 
 def main():

@@ -19,6 +19,7 @@ only logs and checkpoints.
 from __future__ import annotations
 
 import dataclasses
+import json
 from typing import NamedTuple
 
 import jax
@@ -50,13 +51,14 @@ class OptimizerConfig:
   init_params: tuple = ()       # the resolved start (20 values), filled by the CLI
   bound_penalty: float = 100.0
   reevaluations: int = 3
+  perturb: bool = True          # each rollout starts with a random push (robot.toml's
+                                # perturbation_speed), so fragile gaits do not survive
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
     d = dataclasses.asdict(self)
     d.pop("generations")
-    d["runs"] = [dataclasses.asdict(r) for r in self.runs]
-    return d
+    return json.loads(json.dumps(d))   # the form it takes in a checkpoint's JSON
 
 
 class OptState(NamedTuple):
@@ -124,13 +126,14 @@ class Optimizer:
   # -- one generation -----------------------------------------------------------------------
   def _generation_impl(self, s: OptState):
     R, P = self.n_runs, self.cfg.popsize
-    split = jax.vmap(lambda k: jax.random.split(k, 3))(s.key)       # (R, 3, 2)
-    key, k_ask, k_tell = split[:, 0], split[:, 1], split[:, 2]
+    split = jax.vmap(lambda k: jax.random.split(k, 4))(s.key)       # (R, 4, 2)
+    key, k_ask, k_tell, k_push = split[:, 0], split[:, 1], split[:, 2], split[:, 3]
     pop, es_state = jax.vmap(lambda k, st: self.es.ask(k, st, self.es_params))(k_ask, s.es)
     u = jnp.clip(pop, 0.0, 1.0)                                       # (R, P, 20)
     x = self.to_params(u).reshape(R * P, -1)
-    states = rollout_mod._simulate_fn(self.robot, self.n_steps)(
-        x, self.ground, jnp.zeros((R * P,), jnp.float32))
+    sigma = self.robot.cfg.perturbation_speed if self.cfg.perturb else 0.0
+    push = sigma * jax.vmap(lambda k: jax.random.normal(k, (P,)))(k_push).reshape(R * P)
+    states = rollout_mod._simulate_fn(self.robot, self.n_steps)(x, self.ground, push)
     target = jnp.repeat(self.target, P)
     has = jnp.repeat(self.has_target, P)
     m = rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has)
@@ -163,7 +166,9 @@ class Optimizer:
   # -- results ------------------------------------------------------------------------------
   def best_params(self, s: OptState) -> np.ndarray:
     """(R, 20) best parameters so far, in the bounds."""
-    return np.asarray(self.to_params(s.best_u), np.float64)
+    sp = self.robot.space
+    u = np.clip(np.asarray(s.best_u, np.float64), 0.0, 1.0)
+    return np.clip(sp.from_unit(u), sp.lower, sp.upper)   # exactly inside, in float64
 
   def reevaluate(self, params: np.ndarray, run: int, seed: int):
     """The thesis's check of a best solution: a nominal walk and `reevaluations` walks with

@@ -137,6 +137,17 @@ def _check_duration(robot: Robot, duration: float):
                      "walk initiation")
 
 
+def simulate(robot, params, *, duration: float = 60.0, key=None,
+             ground: Obstacles | None = None) -> walker.WalkerState:
+  """Final WalkerStates of B walks (params (B, 20)), for callers that need more than metrics."""
+  robot = _as_robot(robot)
+  _check_duration(robot, duration)
+  params = jnp.asarray(params, jnp.float32)
+  ground = flat_ground() if ground is None else ground
+  return _simulate_fn(robot, robot.steps(duration))(params, ground,
+                                                    _pushes(robot, params.shape[0], key))
+
+
 def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
                   key=None, ground: Obstacles | None = None) -> Metrics:
   """B walks as one jitted call; params (B, 20).  Returns Metrics of (B,) arrays.
@@ -145,11 +156,7 @@ def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
   into them); use rollout() or ParamSpace.check for user input.
   """
   robot = _as_robot(robot)
-  _check_duration(robot, duration)
-  params = jnp.asarray(params, jnp.float32)
-  n = robot.steps(duration)
-  ground = flat_ground() if ground is None else ground
-  states = _simulate_fn(robot, n)(params, ground, _pushes(robot, params.shape[0], key))
+  states = simulate(robot, params, duration=duration, key=key, ground=ground)
   has = target_speed is not None
   return metrics(robot, states, duration, jnp.float32(target_speed if has else 0.0), has)
 

@@ -63,8 +63,12 @@ def config_to_json(cfg: OptimizerConfig) -> dict:
   return d
 
 
+# Fields added to OptimizerConfig after runs were made, with the value those runs had.
+LEGACY_DEFAULTS = {"perturb": False}
+
+
 def config_from_json(d: dict) -> OptimizerConfig:
-  d = dict(d)
+  d = {**LEGACY_DEFAULTS, **d}
   d["runs"] = tuple(RunSpec(**r) for r in d["runs"])
   d["init_params"] = tuple(d.get("init_params", ()))
   return OptimizerConfig(**d)
@@ -97,6 +101,36 @@ def _truncate_log(path: pathlib.Path, generations_done: int):
     except (json.JSONDecodeError, KeyError):
       break   # a line cut by a kill ends the usable log
   path.write_text("".join(l + "\n" for l in keep))
+
+
+def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
+  """Best parameters so far of each run in a folder, read-only from its latest checkpoint.
+
+  For a run still in progress or stopped before its budget; the folder is not modified.
+  """
+  run_dir = pathlib.Path(run_dir)
+  try:
+    saved = json.loads((run_dir / "config.json").read_text())
+    cfg = config_from_json(saved["config"])
+  except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
+    raise ConfigError(f"{run_dir}: not a readable run folder ({e})") from None
+  robot = load_robot(cfg.robot)
+  opt = Optimizer(robot, cfg)
+  ckpt = Checkpoints(run_dir / "checkpoints")
+  try:
+    latest = ckpt.latest()
+    if latest is None:
+      raise ConfigError(f"{run_dir}: no checkpoint yet")
+    state, _ = ckpt.restore(latest, opt.init(), cfg.identity())
+  finally:
+    ckpt.close()
+  best = opt.best_params(state)
+  return [{"robot": robot.name, "params": params_mod.to_named(best[r]),
+           "target_speed": spec.target_speed, "seed": spec.seed, "generation": latest,
+           "best_fitness_during_search": float(np.asarray(state.best_fitness)[r]),
+           "run_dir": str(run_dir), "commands": saved.get("commands", []),
+           "note": "snapshot of an unfinished run: best so far, not re-evaluated"}
+          for r, spec in enumerate(cfg.runs)]
 
 
 class Run:

@@ -69,7 +69,7 @@ def build(data, cfg):
       '    <geom name="floor" type="plane" size="0 0 0.05" material="grid"/>',
       # The pelvis z is placed by the loader; 1 m keeps the file valid on its own.
       '    <body name="pelvis" pos="0 0 1">',
-      '      <camera name="side" mode="trackcom" pos="0 -2.2 0.1" xyaxes="1 0 0 0 0 1"/>',
+      '      <camera name="side" mode="trackcom" pos="0 -1.7 0.05" xyaxes="1 0 0 0 0.1 1"/>',
       '      <joint name="root_x" type="slide" axis="1 0 0"/>',
       '      <joint name="root_z" type="slide" axis="0 0 1"/>',
       '      <joint name="root_pitch" type="hinge" axis="0 1 0"/>',

@@ -1,0 +1,82 @@
+"""Exact resume: a run killed with SIGKILL mid-run and resumed ends bit-identical to an
+uninterrupted run with the same seed (CPU, tiny population, short rollouts)."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import DURATION
+
+ARGS = ["optimize", "--robot", "coman", "--popsize", "6", "--generations", "5",
+        "--duration", str(DURATION), "--seed", "3", "--sigma", "0.3", "--reevaluations", "0"]
+
+
+def _cli(*args):
+  env = dict(os.environ, PYTHONUNBUFFERED="1")
+  return subprocess.Popen([sys.executable, "-m", "jaxwalk.cli", *args], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _log(run_dir):
+  path = run_dir / "log.jsonl"
+  if not path.exists():
+    return []
+  rows = []
+  for line in path.read_text().splitlines():
+    row = json.loads(line)
+    row.pop("wall_time")
+    rows.append(row)
+  return rows
+
+
+def test_sigkill_then_resume_is_bit_identical(tmp_path):
+  full, killed = tmp_path / "full", tmp_path / "killed"
+  a = _cli(*ARGS, "--out", str(full))
+  b = _cli(*ARGS, "--out", str(killed))
+  deadline = time.time() + 600
+  while len(_log(killed)) < 2:           # generation 2 is checkpointed before its log line
+    assert b.poll() is None, b.stdout.read()
+    assert time.time() < deadline
+    time.sleep(0.05)
+  b.send_signal(signal.SIGKILL)
+  b.wait()
+  assert len(_log(killed)) < 5
+  c = _cli("optimize", "--resume", str(killed))
+  out_c, _ = c.communicate(timeout=600)
+  out_a, _ = a.communicate(timeout=600)
+  assert a.returncode == 0, out_a
+  assert c.returncode == 0, out_c
+  assert _log(full) == _log(killed)
+  best_a = json.loads((full / "best.json").read_text())
+  best_c = json.loads((killed / "best.json").read_text())
+  assert best_a["params"] == best_c["params"]
+  assert best_a["metrics"] == best_c["metrics"]
+  assert best_a["best_fitness_during_search"] == best_c["best_fitness_during_search"]
+  assert len(best_c["commands"]) == 2    # the resume is recorded
+
+
+def test_resume_refuses_other_settings_and_corrupt_checkpoints(tmp_path):
+  from typer.testing import CliRunner
+  from jaxwalk import cli
+  run = tmp_path / "r"
+  args = [a for a in ARGS]
+  args[args.index("--generations") + 1] = "1"
+  res = CliRunner().invoke(cli.app, args + ["--out", str(run)])
+  assert res.exit_code == 0, res.output
+  res = CliRunner().invoke(cli.app, ["optimize", "--resume", str(run), "--popsize", "8"])
+  assert res.exit_code == 2 and "--popsize" in res.output
+  # Starting a new run into an existing folder is refused too.
+  res = CliRunner().invoke(cli.app, args + ["--out", str(run)])
+  assert res.exit_code == 2 and "already holds a run" in res.output
+  # Corrupt the checkpoint's files: the resume names it and stops.
+  ckpt = run / "checkpoints" / "1"
+  for path in ckpt.rglob("*"):
+    if path.is_file():
+      path.write_bytes(b"garbage")
+  res = CliRunner().invoke(cli.app, ["optimize", "--resume", str(run), "--generations", "2"])
+  assert res.exit_code == 2 and "unreadable" in res.output, res.output
