@@ -89,36 +89,63 @@ def rollout(robot: str = typer.Option("coman", help="robot name under robots/ or
       typer.echo(f"{k:>18}: {v}")
 
 
-def _progress_printer(cfg, total: int, start: int):
-  from rich.console import Console
-  console = Console(stderr=True, highlight=False, soft_wrap=True)
+class _Progress:
+  """One line per generation and run (best, mean, stage, speed, CoT, wall time), under a live
+  bar over the generations when stderr is a terminal."""
 
-  def show(rows):
+  def __init__(self, cfg, total: int, start: int):
+    from rich.console import Console
+    self.cfg, self.total, self.start = cfg, total, start
+    self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+    self.bar = None
+
+  def __enter__(self):
+    if self.console.is_terminal:
+      from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+      self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                          TimeElapsedColumn(), console=self.console)
+      self.bar.start()
+      self.task = self.bar.add_task("generations", total=self.total, completed=self.start)
+    return self
+
+  def __exit__(self, *exc):
+    if self.bar is not None:
+      self.bar.stop()
+
+  def print(self, text: str):
+    self.console.print(text)
+
+  def __call__(self, rows):
     for row in rows:
       tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
-      tag = f"{tag}/s{row['seed']}" if len(cfg.runs) > 1 else tag
-      console.print(
-          f"gen {row['generation']:>4}/{total} {tag:>12}  best {row['best_fitness']:7.2f} "
+      tag = f"{tag}/s{row['seed']}" if len(self.cfg.runs) > 1 else tag
+      self.console.print(
+          f"gen {row['generation']:>4}/{self.total} {tag:>12}  best {row['best_fitness']:7.2f} "
           f"mean {row['mean_fitness']:7.2f}  stage {row['best_stage']}  "
           f"v {row['best_speed']:5.2f} m/s  CoT {row['best_cost_of_transport']:6.2f}  "
           f"fell {100 * row['fallen']:3.0f}%  so far {row['best_so_far']:7.2f}  "
           f"{row['wall_time']:6.1f} s")
-  return console, show
+    if self.bar is not None and rows:
+      best = max(r["best_so_far"] for r in rows)
+      self.bar.update(self.task, completed=rows[0]["generation"],
+                      description=f"best so far {best:7.2f}, last generation {rows[0]['wall_time']:.1f} s")
 
 
-def _run_optimizer(run, console, show, stop_after, time_budget):
-  finished = run.loop(on_generation=show, stop_after=stop_after, time_budget=time_budget)
-  if not finished:
-    console.print(f"stopped after generation {run.generation}; continue with "
-                  f"--resume {run.dir}")
-    return None
-  results = run.finish()
-  for res in results:
-    m = res["metrics"]
-    console.print(f"best ({'natural' if res['target_speed'] is None else res['target_speed']}): "
-                  f"fitness {m['fitness']:.2f}, stage {m['stage']}, distance {m['distance']:.2f} m, "
-                  f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}")
-  console.print(f"wrote {run.dir / 'best.json'}")
+def _run_optimizer(run, stop_after, time_budget, header: str):
+  with _Progress(run.cfg, run.cfg.generations, run.generation) as progress:
+    progress.print(header)
+    finished = run.loop(on_generation=progress, stop_after=stop_after, time_budget=time_budget)
+    if not finished:
+      progress.print(f"stopped after generation {run.generation}; continue with --resume {run.dir}")
+      return None
+    progress.print("re-evaluating the best of each run ...")
+    results = run.finish()
+    for res in results:
+      m = res["metrics"]
+      progress.print(f"best ({'natural' if res['target_speed'] is None else res['target_speed']}): "
+                     f"fitness {m['fitness']:.2f}, stage {m['stage']}, distance {m['distance']:.2f} m, "
+                     f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}")
+    progress.print(f"wrote {run.dir / 'best.json'}")
   return results
 
 
@@ -193,29 +220,12 @@ def optimize(robot: str = typer.Option("coman", help="robot name under robots/ o
              stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
              time_budget: Optional[float] = _RUN_OPTIONS["time_budget"]):
   """CMA-ES over the 20 open parameters, checkpointed every generation."""
-  try:
-    from jaxwalk.run import Run
-    if resume is not None:
-      run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
-                    generations, checkpoint_every)
-    else:
-      r, cfg = _new_config(robot, [speed], seed=0 if seed is None else seed, repeats=1,
-                           popsize=popsize or 100, generations=generations or 200,
-                           duration=60.0 if duration is None else duration,
-                           sigma=0.2 if sigma is None else sigma, init=init or "gh10",
-                           reevaluations=reevaluations)
-      tag = "natural" if speed is None else f"v{speed:g}"
-      name = out or pathlib.Path("runs") / f"{r.name}-{tag}-s{cfg.runs[0].seed}"
-      run = Run(name, cfg, command=_command(), checkpoint_every=checkpoint_every)
-  except ConfigError as e:
-    _fail(str(e))
-  console, show = _progress_printer(run.cfg, run.cfg.generations, run.generation)
-  console.print(f"run {run.dir}: {run.robot.name}, {len(run.cfg.runs)} run(s) x {run.cfg.popsize} particles, "
-                f"{run.cfg.duration:g} s rollouts, generation {run.generation}/{run.cfg.generations}")
-  try:
-    _run_optimizer(run, console, show, stop_after, time_budget)
-  finally:
-    run.close()
+  tag = "natural" if speed is None else f"v{speed:g}"
+  _optimizer_command(
+      lambda name: ([speed], out or pathlib.Path("runs") / f"{name}-{tag}-s{0 if seed is None else seed}"),
+      robot=robot, repeats=1, popsize=popsize, generations=generations, duration=duration,
+      seed=seed, sigma=sigma, init=init, resume=resume, checkpoint_every=checkpoint_every,
+      reevaluations=reevaluations, stop_after=stop_after, time_budget=time_budget)
 
 
 @app.command()
@@ -236,31 +246,43 @@ def sweep(robot: str = typer.Option("coman", help="robot name under robots/ or a
           stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
           time_budget: Optional[float] = _RUN_OPTIONS["time_budget"]):
   """Optimize at every target speed at once: all runs share one batched rollout per generation."""
+  def targets(name):
+    values = parse_speeds(speeds)
+    return (([None] if natural else []) + values,
+            out or pathlib.Path("sweeps") / f"{name}-{values[0]:g}-{values[-1]:g}")
+  _optimizer_command(targets, robot=robot, repeats=repeats, popsize=popsize,
+                     generations=generations, duration=duration, seed=seed, sigma=sigma, init=init,
+                     resume=resume, checkpoint_every=checkpoint_every, reevaluations=reevaluations,
+                     stop_after=stop_after, time_budget=time_budget)
+
+
+def _optimizer_command(targets, *, robot, repeats, popsize, generations, duration, seed, sigma, init,
+                       resume, checkpoint_every, reevaluations, stop_after, time_budget):
+  """Create (or resume) a run folder and run it.  `targets(robot_name)` gives the target
+  speeds (None for natural) and the default folder of a new run."""
   try:
     from jaxwalk.run import Run
     if resume is not None:
       run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
                     generations, checkpoint_every)
     else:
-      values = parse_speeds(speeds)
-      r, cfg = _new_config(robot, ([None] if natural else []) + values,
-                           seed=0 if seed is None else seed, repeats=repeats,
+      from jaxwalk.robot import load_robot
+      speeds, folder = targets(load_robot(robot).name)
+      r, cfg = _new_config(robot, speeds, seed=0 if seed is None else seed, repeats=repeats,
                            popsize=popsize or 100, generations=generations or 200,
                            duration=60.0 if duration is None else duration,
                            sigma=0.2 if sigma is None else sigma, init=init or "gh10",
                            reevaluations=reevaluations)
-      name = out or pathlib.Path("sweeps") / f"{r.name}-{values[0]:g}-{values[-1]:g}"
-      run = Run(name, cfg, command=_command(), checkpoint_every=checkpoint_every)
+      run = Run(folder, cfg, command=_command(), checkpoint_every=checkpoint_every)
   except ConfigError as e:
     _fail(str(e))
-  console, show = _progress_printer(run.cfg, run.cfg.generations, run.generation)
-  console.print(f"sweep {run.dir}: {run.robot.name}, {len(run.cfg.runs)} runs x {run.cfg.popsize} particles "
-                f"in one batch, generation {run.generation}/{run.cfg.generations}")
+  header = (f"{run.dir}: {run.robot.name}, {len(run.cfg.runs)} run(s) x {run.cfg.popsize} particles "
+            f"in one batch, {run.cfg.duration:g} s rollouts, generation {run.generation}/{run.cfg.generations}")
   try:
-    results = _run_optimizer(run, console, show, stop_after, time_budget)
+    results = _run_optimizer(run, stop_after, time_budget, header)
     if results is not None and len(results) > 1:
       from jaxwalk.sweep import write_summary
-      console.print(f"wrote {write_summary(run.dir, results)}")
+      typer.echo(f"wrote {write_summary(run.dir, results)}", err=True)
   finally:
     run.close()
 
@@ -331,7 +353,8 @@ def demo(params: str = typer.Option("robots/coman/params/natural.json", help="pa
 @app.command()
 def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder"),
          run: int = typer.Option(0, help="which run of a sweep"),
-         out: Optional[pathlib.Path] = typer.Option(None, help="write the parameters here (JSON)")):
+         out: Optional[pathlib.Path] = typer.Option(None, help="write the parameters here (JSON)"),
+         mean: bool = typer.Option(False, "--mean", help="take the CMA-ES mean, not the best sample")):
   """Best parameters so far of a (possibly unfinished) run, from its latest checkpoint."""
   try:
     from jaxwalk.run import snapshot_best
@@ -340,7 +363,10 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
       raise ConfigError(f"--run {run}: {run_dir} holds runs 0..{len(snaps) - 1}")
   except ConfigError as e:
     _fail(str(e))
-  text = json.dumps(snaps[run], indent=1)
+  snap = dict(snaps[run])
+  if mean:
+    snap["params"], snap["best_sample"] = snap.pop("cma_mean"), snap["params"]
+  text = json.dumps(snap, indent=1)
   if out is None:
     typer.echo(text)
   else:

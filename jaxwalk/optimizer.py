@@ -166,8 +166,15 @@ class Optimizer:
   # -- results ------------------------------------------------------------------------------
   def best_params(self, s: OptState) -> np.ndarray:
     """(R, 20) best parameters so far, in the bounds."""
+    return self._unit_to_params(s.best_u)
+
+  def mean_params(self, s: OptState) -> np.ndarray:
+    """(R, 20) the CMA-ES means, in the bounds."""
+    return self._unit_to_params(s.es.mean)
+
+  def _unit_to_params(self, u) -> np.ndarray:
     sp = self.robot.space
-    u = np.clip(np.asarray(s.best_u, np.float64), 0.0, 1.0)
+    u = np.clip(np.asarray(u, np.float64), 0.0, 1.0)
     return np.clip(sp.from_unit(u), sp.lower, sp.upper)   # exactly inside, in float64
 
   def reevaluate(self, params: np.ndarray, run: int, seed: int):
@@ -184,3 +191,19 @@ class Optimizer:
                                   duration=self.cfg.duration, key=jax.random.PRNGKey(seed),
                                   ground=self.ground)
     return nominal, [rollout_mod.metrics_dict(m, k) for k in range(n)]
+
+  def select(self, s: OptState, run: int, seed: int):
+    """The result of a run: of its best-so-far sample and its CMA-ES mean, the one with the
+    higher mean fitness over the nominal walk and the re-evaluations.
+
+    With pushes in the search, the best-so-far sample can be one that got a lucky push; the
+    mean is where the search converged.  Returns (params, nominal, re-evaluations, which).
+    """
+    options = {"best_so_far": self.best_params(s)[run], "cma_mean": self.mean_params(s)[run]}
+    scored = []
+    for name, x in options.items():
+      nominal, repeats = self.reevaluate(x, run, seed)
+      score = float(np.mean([nominal["fitness"]] + [r["fitness"] for r in repeats]))
+      scored.append((score, name, x, nominal, repeats))
+    score, name, x, nominal, repeats = max(scored, key=lambda t: t[0])
+    return x, nominal, repeats, {"chosen": name, "scores": {t[1]: t[0] for t in scored}}

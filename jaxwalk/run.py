@@ -124,12 +124,14 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
     state, _ = ckpt.restore(latest, opt.init(), cfg.identity())
   finally:
     ckpt.close()
-  best = opt.best_params(state)
+  best, mean = opt.best_params(state), opt.mean_params(state)
   return [{"robot": robot.name, "params": params_mod.to_named(best[r]),
+           "cma_mean": params_mod.to_named(mean[r]),
            "target_speed": spec.target_speed, "seed": spec.seed, "generation": latest,
            "best_fitness_during_search": float(np.asarray(state.best_fitness)[r]),
            "run_dir": str(run_dir), "commands": saved.get("commands", []),
-           "note": "snapshot of an unfinished run: best so far, not re-evaluated"}
+           "note": "snapshot of an unfinished run: 'params' is the best sample so far, "
+                   "'cma_mean' the search distribution's mean; neither re-evaluated"}
           for r, spec in enumerate(cfg.runs)]
 
 
@@ -230,15 +232,15 @@ class Run:
 
   def finish(self, command: str | None = None) -> list[dict]:
     """Re-evaluate each run's best and write best.json.  Returns the per-run results."""
-    best = self.opt.best_params(self.state)
     results = []
     for r, spec in enumerate(self.cfg.runs):
-      nominal, repeats = self.opt.reevaluate(best[r], r, seed=spec.seed + 1000)
+      x, nominal, repeats, selection = self.opt.select(self.state, r, seed=spec.seed + 1000)
       results.append({
           "robot": self.robot.name,
-          "params": params_mod.to_named(best[r]),
+          "params": params_mod.to_named(x),
           "metrics": nominal,
           "reevaluations": repeats,
+          "selection": selection,
           "target_speed": spec.target_speed,
           "seed": spec.seed,
           "generations": self.generation,
