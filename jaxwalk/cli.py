@@ -366,6 +366,8 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
   snap = dict(snaps[run])
   if mean:
     snap["params"], snap["best_sample"] = snap.pop("cma_mean"), snap["params"]
+    snap["note"] = ("snapshot of an unfinished run: 'params' is the CMA-ES mean, 'best_sample' "
+                    "the best sample so far; neither re-evaluated")
   text = json.dumps(snap, indent=1)
   if out is None:
     typer.echo(text)

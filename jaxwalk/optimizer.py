@@ -124,7 +124,8 @@ class Optimizer:
     return self.lower + self.span * jnp.clip(u, 0.0, 1.0)
 
   # -- one generation -----------------------------------------------------------------------
-  def _generation_impl(self, s: OptState):
+  def _ask(self, s: OptState):
+    """Sample every run's population.  Returns (pop, u, x, push, es_state, key, k_tell)."""
     R, P = self.n_runs, self.cfg.popsize
     split = jax.vmap(lambda k: jax.random.split(k, 4))(s.key)       # (R, 4, 2)
     key, k_ask, k_tell, k_push = split[:, 0], split[:, 1], split[:, 2], split[:, 3]
@@ -133,7 +134,12 @@ class Optimizer:
     x = self.to_params(u).reshape(R * P, -1)
     sigma = self.robot.cfg.perturbation_speed if self.cfg.perturb else 0.0
     push = sigma * jax.vmap(lambda k: jax.random.normal(k, (P,)))(k_push).reshape(R * P)
-    states = rollout_mod._simulate_fn(self.robot, self.n_steps)(x, self.ground, push)
+    return pop, u, x, push, es_state, key, k_tell
+
+  def _tell(self, s: OptState, asked, states):
+    """Score the finished walks, update every run's CMA-ES and best so far."""
+    R, P = self.n_runs, self.cfg.popsize
+    pop, u, _, _, es_state, key, k_tell = asked
     target = jnp.repeat(self.target, P)
     has = jnp.repeat(self.has_target, P)
     m = rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has)
@@ -159,8 +165,15 @@ class Optimizer:
                    best_fitness=best_fitness)
     return new, stats
 
+  def _generation_impl(self, s: OptState):
+    asked = self._ask(s)
+    _, _, x, push, *_ = asked
+    states = rollout_mod._simulate_fn(self.robot, self.n_steps)(x, self.ground, push)
+    return self._tell(s, asked, states)
+
   def generation(self, s: OptState):
-    """Run one generation: returns (next OptState, GenerationStats)."""
+    """Run one generation -- ask, every rollout, tell -- as one jitted call.
+    Returns (next OptState, GenerationStats)."""
     return self._generation(s)
 
   # -- results ------------------------------------------------------------------------------

@@ -71,6 +71,12 @@ def _initial_states(robot: Robot, params, push):
   return jax.vmap(one)(params, push)
 
 
+def _chunk(robot: Robot, n_steps: int, state, p, ground: Obstacles):
+  """CHUNK steps of one walk (a walk that has ended stays frozen)."""
+  body = lambda s, _: (walker.step(robot, p, s, ground, n_steps)[0], None)
+  return jax.lax.scan(body, state, None, length=CHUNK)[0]
+
+
 @functools.lru_cache(maxsize=None)
 def _simulate_fn(robot: Robot, n_steps: int):
   """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended."""
@@ -79,10 +85,7 @@ def _simulate_fn(robot: Robot, n_steps: int):
   def run(params, ground: Obstacles, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
-
-    def chunk(state, p):
-      body = lambda s, _: (walker.step(robot, p, s, ground, n_steps)[0], None)
-      return jax.lax.scan(body, state, None, length=CHUNK)[0]
+    chunk = lambda state, p: _chunk(robot, n_steps, state, p, ground)
 
     def cond(c):
       states, i = c

@@ -20,7 +20,7 @@ def write_summary(folder: str | pathlib.Path, results: list[dict]) -> pathlib.Pa
     w.writerow(COLUMNS)
     for res in results:
       m = res["metrics"]
-      w.writerow([res["target_speed"], res["seed"], f"{m['fitness']:.3f}", m["stage"],
+      w.writerow(["natural" if res["target_speed"] is None else res["target_speed"], res["seed"], f"{m['fitness']:.3f}", m["stage"],
                   f"{m['average_speed']:.4f}",
                   "" if m["cost_of_transport"] is None else f"{m['cost_of_transport']:.3f}",
                   f"{m['distance']:.3f}", m["fell"]])

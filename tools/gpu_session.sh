@@ -27,7 +27,7 @@ if [ "$bench" = 1 ]; then
   XLA_FLAGS="$cmdbuf" timeout 120 python3 bench/bench_rollout.py --batches 100,600 --steps 400 \
     2>&1 | tee "$out/bench_cmdbuf.txt"
 elif [ "$bench" = 2 ]; then
-  timeout 400 python3 bench/bench_rollout.py --batches 100,400,1600,6400 --steps 400 \
+  timeout 300 python3 bench/bench_rollout.py --batches 100,400,1600,6400 --steps 200 --breakdown \
     2>&1 | tee "$out/bench_full.txt"
 fi
 args=()
