@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import warnings
 
 import numpy as np
 
@@ -57,7 +58,11 @@ def video(robot, qpos: np.ndarray, sample_dt: float, path, *, fps=30, width=640,
     rows = rows[: int(max_seconds * fps)]
   path = pathlib.Path(path)
   path.parent.mkdir(parents=True, exist_ok=True)
-  with iio2.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
-    for img in frames(robot, rows, width=width, height=height):
-      w.append_data(img)
+  # imageio-ffmpeg starts ffmpeg with fork/exec; the child only execs ffmpeg and never
+  # touches JAX, so Python's warning about forking a multithreaded process does not apply.
+  with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", message=r"os\.fork\(\) was called", category=RuntimeWarning)
+    with iio2.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
+      for img in frames(robot, rows, width=width, height=height):
+        w.append_data(img)
   return path
