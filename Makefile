@@ -25,7 +25,8 @@ venv: $(STAMP)
 # Offscreen rendering needs an EGL or OSMesa library; install Mesa's where apt can.
 render-deps:
 	@if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
-	  apt-get install -y -q libegl1 libgl1 libosmesa6 >/dev/null; \
+	  apt-get install -y -q libegl1 libgl1 libosmesa6 >/dev/null 2>&1 || \
+	  { apt-get update -q >/dev/null && apt-get install -y -q libegl1 libgl1 libosmesa6 >/dev/null; }; \
 	else echo "note: install libegl1 or libosmesa6 for videos"; fi
 
 test: $(STAMP)

@@ -74,8 +74,7 @@ def rollout(robot: str = typer.Option("coman", help="robot name under robots/ or
     from jaxwalk.robot import load_robot
     r = load_robot(robot)
     x = load_params_file(params, r.space)
-    if duration <= r.init.duration:
-      raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+    _check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   import jax
@@ -149,6 +148,12 @@ def _run_optimizer(run, stop_after, time_budget, header: str):
   return results
 
 
+def _check_duration(duration: float, r) -> None:
+  """A walk must outlast the initiation phase, or there is no walking to score."""
+  if duration <= r.init.duration:
+    raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+
+
 def _init_vector(init: str, r) -> tuple:
   from jaxwalk.params import load_params_file
   return tuple(float(v) for v in load_params_file(init, r.space))
@@ -177,8 +182,7 @@ def _new_config(robot, targets, *, seed, repeats, popsize, generations, duration
   from jaxwalk.optimizer import OptimizerConfig, RunSpec
   from jaxwalk.robot import load_robot
   r = load_robot(robot)
-  if duration <= r.init.duration:
-    raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+  _check_duration(duration, r)
   for v in targets:
     if v is not None and not 0.0 < v < 5.0:
       raise ConfigError(f"--speed {v:g} is not a walking speed (0 < v < 5 m/s)")
@@ -318,8 +322,7 @@ def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or
   try:
     r, x = _params_source(source, robot)
     others = [_params_source(c, None) for c in compare or []]
-    if duration <= r.init.duration:
-      raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+    _check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   from jaxwalk import report as rep
@@ -341,8 +344,7 @@ def demo(params: str = typer.Option("robots/coman/params/natural.json", help="pa
   """Replay a gait for 60 s: metrics, strides, a joint-angle plot, an image strip and a video."""
   try:
     r, x = _params_source(params, robot)
-    if duration <= r.init.duration:
-      raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+    _check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   from jaxwalk.demo import run_demo
