@@ -1,135 +1,227 @@
-"""Rollout throughput: per-step latency and simulated steps per second against batch size.
+"""Rollout throughput against batch size, optionally side by side with an older revision.
 
-    python bench/bench_rollout.py [--batches 100,400,1600,6400] [--steps 500] [--breakdown]
+    python bench/bench_rollout.py [--batches 1,100] [--duration 3] [--repeats 5]
+                                  [--compare REV | --compare-tree PATH] [--breakdown]
 
-For each batch it jits a scan of `--steps` walker steps over a vmapped population of random
-parameter vectors (every particle is stepped whether or not it has fallen, as in the
-optimizer), runs it once to compile, then times `--repeats` runs and takes the median.
-A 60 s CoMan generation takes 120,000 steps when any particle walks the whole minute, so the
-table also gives that worst-case generation time.  --breakdown times the physics alone and
-MJX's rigid-body pieces alone at the first batch size.  Prints a Markdown table last.
+Each measurement runs `jaxwalk.rollout.simulate` -- the jitted batched rollout the optimizer
+and the single-rollout API use, early stop included -- on B copies of the robot's shipped
+natural gait (robots/<robot>/params/natural.json of the tree being measured), which walks
+the whole duration, so every particle takes every step.  A child process per tree and
+batch compiles once (the compile time is the first call minus a timed run), then the
+parent asks the children for timed runs in turn, alternating between the trees, so both
+see the same machine load; the median of --repeats runs is reported.
+
+--compare REV checks REV out as a git worktree under .bench/ (once) and measures its step
+the same way; --compare-tree PATH uses a copy of an older tree that is already there (for
+a machine without git history, e.g. the GPU machine).  The table then gives both trees
+and the ratio current/old of simulated walking time per wall-clock second.
+--breakdown adds bench/profile_step.py's per-piece table (batch = the largest) per tree.
+Prints Markdown tables last.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
+import pathlib
+import statistics
+import subprocess
 import sys
 import time
 
-import jax
-import jax.numpy as jnp
-import numpy as np
-
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from jaxwalk import contact, physics, walker  # noqa: E402
-from jaxwalk import rollout as rollout_mod  # noqa: E402
-from jaxwalk.params import as_reflex_params  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
-from jaxwalk.run import device_description  # noqa: E402
+HERE = pathlib.Path(__file__).resolve().parent
+REPO = HERE.parent
 
 
-def _time(fn, *args, repeats):
-  out = fn(*args)
-  jax.block_until_ready(out)
-  times = []
-  for _ in range(repeats):
-    t = time.perf_counter()
-    jax.block_until_ready(fn(*args))
-    times.append(time.perf_counter() - t)
-  return float(np.median(times))
+# -- child: one tree, one batch size ------------------------------------------------------
+def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: bool):
+  sys.path.insert(0, root)
+  import jax
+  import jax.numpy as jnp
+  import numpy as np
+  from jaxwalk import rollout
+  from jaxwalk.robot import load_robot
+  robot = load_robot(robot_name)
+  shipped = pathlib.Path(root) / "robots" / robot_name / "params" / "natural.json"
+  x = np.asarray([json.loads(shipped.read_text())["params"][n] for n in robot.space.names])
+  params = jnp.asarray(np.tile(x[None], (batch, 1)), jnp.float32)
+  n_steps = robot.steps(duration)
+
+  def run():
+    states = rollout.simulate(robot, params, duration=duration)
+    jax.block_until_ready(states)
+    return states
+
+  t0 = time.perf_counter()
+  states = run()
+  first = time.perf_counter() - t0
+  walked = int(np.min(np.asarray(states.steps_alive)))
+  info = {"first": first, "steps": n_steps, "min_steps_walked": walked, "dt": robot.dt,
+          "jax": jax.__version__, "device": _device(jax)}
+  if breakdown:
+    sys.path.insert(0, str(HERE))
+    import profile_step
+    # One chunk of the early-stopping loop: the profiler keeps a bounded number of events.
+    fn = rollout._simulate_fn(robot, rollout.CHUNK)
+    args = (params, rollout.flat_ground(), jnp.zeros((batch,), jnp.float32))
+    info["breakdown"] = profile_step.breakdown_of(fn, args, rollout.CHUNK)
+  print(json.dumps(info), flush=True)
+  for line in sys.stdin:
+    if line.strip() != "run":
+      break
+    t0 = time.perf_counter()
+    run()
+    print(json.dumps({"run": time.perf_counter() - t0}), flush=True)
 
 
-def _states(robot, batch, seed=0):
-  u = jax.random.uniform(jax.random.PRNGKey(seed), (batch, 20))
-  x = jnp.asarray(robot.space.from_unit(np.asarray(u)), jnp.float32)
-  rp = as_reflex_params(x)
-  return rp, rollout_mod._initial_states(robot, rp, jnp.zeros((batch,), jnp.float32))
+def _device(jax) -> str:
+  import platform
+  d = jax.devices()[0]
+  if d.platform == "cpu":
+    return f"cpu ({os.cpu_count()} cores, {platform.processor() or platform.machine()})"
+  return f"{d.platform} {getattr(d, 'device_kind', '')}".strip()
 
 
-def full_step_fn(robot, steps):
-  ground = contact.flat_ground()
+# -- parent ---------------------------------------------------------------------------------
+class Child:
+  def __init__(self, root: pathlib.Path, args, batch: int, breakdown: bool):
+    cmd = [sys.executable, str(HERE / "bench_rollout.py"), "--child", str(root), "--robot", args.robot,
+           "--batches", str(batch), "--duration", str(args.duration)] + (["--breakdown"] if breakdown else [])
+    # The tree first, then whatever else the caller's path holds (e.g. carried wheels).
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(root), os.environ.get("PYTHONPATH")])))
+    self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                                 env=env, cwd=str(root))
+    self.info = self._read()
+    self.runs: list[float] = []
 
-  def run(states, rp):
-    body = lambda s, _: (jax.vmap(lambda ss, pp: walker.step(robot, pp, ss, ground, 10 ** 9)[0])(s, rp), None)
-    return jax.lax.scan(body, states, None, length=steps)[0]
-  return jax.jit(run)
+  def _read(self) -> dict:
+    for line in self.proc.stdout:
+      if line.startswith("{"):
+        return json.loads(line)
+    raise RuntimeError(f"benchmark child exited with {self.proc.wait()}")
+
+  def run(self):
+    self.proc.stdin.write("run\n")
+    self.proc.stdin.flush()
+    self.runs.append(self._read()["run"])
+
+  def close(self):
+    self.proc.stdin.close()
+    self.proc.wait()
+
+  def row(self, batch: int) -> dict:
+    wall = statistics.median(self.runs)
+    per_step = wall / self.info["steps"]
+    return {"batch": batch, "compile": max(self.info["first"] - wall, 0.0), "per_step_us": 1e6 * per_step,
+            "realtime": batch * self.info["dt"] / per_step, "generation_60s": per_step * round(60.0 / self.info["dt"]),
+            "walked_all": self.info["min_steps_walked"] >= self.info["steps"] - 1,
+            "spread": (max(self.runs) - min(self.runs)) / wall if len(self.runs) > 1 else 0.0}
 
 
-def physics_fn(robot, steps):
-  def one(s):
-    obs, cs = physics.observe(robot.physics, s.qpos, s.qvel, s.contact, contact.flat_ground_height,
-                              robot.contact)
-    q, v = physics.integrate(robot.physics, obs, s.qpos, s.qvel, jnp.zeros_like(s.qvel))
-    return s._replace(qpos=q, qvel=v, contact=cs)
+def _worktree(rev: str) -> pathlib.Path:
+  sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", rev], check=True,
+                       capture_output=True, text=True).stdout.strip()
+  path = REPO / ".bench" / sha
+  if not (path / "jaxwalk").is_dir():
+    path.parent.mkdir(exist_ok=True)
+    subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-f", str(path), sha],
+                   check=True, capture_output=True)
+  return path
 
-  def run(states):
-    return jax.lax.scan(lambda s, _: (jax.vmap(one)(s), None), states, None, length=steps)[0]
-  return jax.jit(run)
 
-
-def mjx_fn(robot, steps):
-  from mujoco.mjx._src import smooth
-  m = robot.physics.mjx_model
-
-  def one(s):
-    d = robot.physics.data_template.replace(qpos=s.qpos, qvel=s.qvel)
-    for f in (smooth.kinematics, smooth.com_pos, smooth.crb, smooth.com_vel, smooth.rne):
-      d = f(m, d)
-    return s._replace(qvel=s.qvel + 1e-9 * (d.qfrc_bias + d._impl.M[0]))
-
-  def run(states):
-    return jax.lax.scan(lambda s, _: (jax.vmap(one)(s), None), states, None, length=steps)[0]
-  return jax.jit(run)
+def _table(title: str, rows: list[dict]) -> list[str]:
+  out = [f"{title}", "", "| batch | compile [s] | per step [us] | simulated s per s | 60 s generation [s] |",
+         "|---:|---:|---:|---:|---:|"]
+  for r in rows:
+    flag = "" if r["walked_all"] else " (some fell early)"
+    out.append(f"| {r['batch']} | {r['compile']:.1f} | {r['per_step_us']:.1f} | {r['realtime']:.1f} | "
+               f"{r['generation_60s']:.1f}{flag} |")
+  return out
 
 
 def main(argv=None):
   ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   ap.add_argument("--robot", default="coman")
-  ap.add_argument("--batches", default="100,400,1600,6400")
-  ap.add_argument("--steps", type=int, default=500)
-  ap.add_argument("--repeats", type=int, default=3)
-  ap.add_argument("--breakdown", action="store_true")
+  ap.add_argument("--batches", default="1,100")
+  ap.add_argument("--duration", type=float, default=3.0,
+                  help="simulated seconds per timed run (more than the 2 s initiation)")
+  ap.add_argument("--repeats", type=int, default=5)
+  ap.add_argument("--compare", metavar="REV", help="also measure this git revision")
+  ap.add_argument("--compare-tree", metavar="PATH", help="also measure the tree at PATH")
+  ap.add_argument("--breakdown", action="store_true", help="per-piece profile at the largest batch")
+  ap.add_argument("--json", metavar="FILE", help="also write every figure to FILE")
+  ap.add_argument("--child", metavar="ROOT", help=argparse.SUPPRESS)
   args = ap.parse_args(argv)
-  robot = load_robot(args.robot)
-  dev = device_description()
-  flags = os.environ.get("XLA_FLAGS", "")
-  rows = []
-  for b in [int(x) for x in args.batches.split(",")]:
-    rp, st = _states(robot, b)
-    t0 = time.perf_counter()
-    fn = full_step_fn(robot, args.steps)
-    jax.block_until_ready(fn(st, rp))
-    compile_s = time.perf_counter() - t0
-    sec = _time(fn, st, rp, repeats=args.repeats)
-    per_step = sec / args.steps
-    rows.append((b, compile_s, per_step * 1e6, b / per_step, per_step * robot.steps(60.0)))
-    print(f"batch {b}: {per_step * 1e6:.1f} us/step, {b / per_step / 1e6:.3f} M steps/s", flush=True)
-  breakdown = []
-  if args.breakdown:
-    b = int(args.batches.split(",")[0])
-    rp, st = _states(robot, b)
-    full = rows[0][2]
-    for name, fn, fargs in (("physics (MJX + contact + implicit solve)", physics_fn(robot, args.steps), (st,)),
-                            ("MJX rigid-body pieces only", mjx_fn(robot, args.steps), (st,))):
-      us = _time(fn, *fargs, repeats=args.repeats) / args.steps * 1e6
-      breakdown.append((name, us, 100 * us / full))
-  print()
-  print(f"device: {dev}; XLA_FLAGS: {flags or '(none)'}; jax {jax.__version__}; "
-        f"{datetime.date.today().isoformat()}; {args.steps} steps timed, median of {args.repeats}")
-  print("| batch | compile [s] | per step [us] | simulated steps/s | 60 s generation [s] |")
-  print("|---:|---:|---:|---:|---:|")
-  for b, c, us, sps, gen in rows:
-    print(f"| {b} | {c:.1f} | {us:.1f} | {sps / 1e6:.3f} M | {gen:.1f} |")
-  if breakdown:
-    print()
-    print(f"| part of a step (batch {args.batches.split(',')[0]}) | per step [us] | share |")
-    print("|---|---:|---:|")
-    print(f"| full walker step | {rows[0][2]:.1f} | 100% |")
-    for name, us, share in breakdown:
-      print(f"| {name} | {us:.1f} | {share:.0f}% |")
+  batches = [int(b) for b in args.batches.split(",")]
+  if args.child:
+    return _child(args.child, args.robot, batches[0], args.duration, args.breakdown)
+  if args.duration <= 0 or args.repeats < 1 or any(b < 1 for b in batches):
+    ap.error("--duration, --repeats and every batch must be positive")
+
+  trees = {"current": REPO}
+  if args.compare:
+    trees[args.compare] = _worktree(args.compare)
+  elif args.compare_tree:
+    trees[pathlib.Path(args.compare_tree).name] = pathlib.Path(args.compare_tree).resolve()
+  rows = {name: [] for name in trees}
+  breakdowns = {}
+  info = {}
+  for b in batches:
+    deep = args.breakdown and b == max(batches)
+    children = {}
+    for name, root in trees.items():   # one at a time: compiles do not overlap
+      print(f"batch {b}: compiling {name} ...", file=sys.stderr, flush=True)
+      children[name] = Child(root, args, b, deep)
+      info[name] = children[name].info
+      if deep:
+        breakdowns[name] = children[name].info["breakdown"]
+    for _ in range(args.repeats):
+      for child in children.values():
+        child.run()
+    for name, child in children.items():
+      child.close()
+      rows[name].append(child.row(b))
+      r = rows[name][-1]
+      print(f"batch {b} {name}: {r['per_step_us']:.1f} us/step, spread {100 * r['spread']:.0f}%",
+            file=sys.stderr, flush=True)
+
+  first = next(iter(info.values()))
+  lines = [f"device: {first['device']}; XLA_FLAGS: {os.environ.get('XLA_FLAGS') or '(none)'}; "
+           f"jax {first['jax']}; {datetime.date.today().isoformat()}; robot {args.robot}; "
+           f"{args.duration:g} s simulated per run, median of {args.repeats} interleaved runs", ""]
+  for name in trees:
+    label = "current tree" if name == "current" else f"{name} ({trees[name]})"
+    lines += _table(f"**{label}**", rows[name]) + [""]
+  if len(trees) == 2:
+    old = [n for n in trees if n != "current"][0]
+    lines += [f"**ratio current / {old}** (simulated walking time per wall-clock second)", "",
+              "| batch | ratio | compile ratio |", "|---:|---:|---:|"]
+    for new_r, old_r in zip(rows["current"], rows[old]):
+      lines.append(f"| {new_r['batch']} | {new_r['realtime'] / old_r['realtime']:.2f}x | "
+                   f"{new_r['compile'] / max(old_r['compile'], 1e-9):.2f} |")
+    lines.append("")
+  if breakdowns:
+    names = list(breakdowns)
+    lines += [f"**where a step goes** (batch {max(batches)}, bench/profile_step.py; us per step, "
+              "profiler overhead per operation removed, and operations per step)", "",
+              "| piece | " + " | ".join(f"{n} [us] | {n} ops" for n in names) + " |",
+              "|---|" + "---:|---:|" * len(names)]
+    for piece in breakdowns[names[0]]["pieces"]:
+      cells = []
+      for n in names:
+        us, ops = breakdowns[n]["pieces"].get(piece, (0.0, 0))
+        cells += [f"{us:.1f}", str(ops)]
+      lines.append(f"| {piece} | " + " | ".join(cells) + " |")
+    cells = []
+    for n in names:
+      cells += [f"{breakdowns[n]['total']:.1f}", str(breakdowns[n]['ops'])]
+    lines.append("| whole step | " + " | ".join(cells) + " |")
+  print("\n".join(lines))
+  if args.json:
+    pathlib.Path(args.json).write_text(json.dumps({"rows": rows, "breakdowns": breakdowns,
+                                                   "info": info, "args": vars(args)}, indent=1))
 
 
 if __name__ == "__main__":

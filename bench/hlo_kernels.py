@@ -2,7 +2,7 @@
 
     python bench/hlo_kernels.py [--robot coman] [--batch 100]
 
-Compiles a scan of walker steps over a vmapped batch (as bench_rollout.py does) and reads
+Compiles the batched rollout (jaxwalk.rollout's early-stopping loop of scans) and reads
 the optimized HLO text: every instruction of the scan's while body that is not pure
 bookkeeping (parameter, tuple, get-tuple-element, bitcast, constant) becomes one kernel
 launch on a GPU (a fusion, a custom call such as a cuSOLVER factorization, a copy, ...).
@@ -65,11 +65,13 @@ def main(argv=None):
   ap.add_argument("--robot", default="coman")
   ap.add_argument("--batch", type=int, default=100)
   args = ap.parse_args(argv)
-  from bench_rollout import _states, full_step_fn  # noqa: E402
+  import jax.numpy as jnp
+  from jaxwalk import rollout
   from jaxwalk.robot import load_robot
   robot = load_robot(args.robot)
-  rp, st = _states(robot, args.batch)
-  hlo = full_step_fn(robot, 10).lower(st, rp).compile().as_text()
+  params = jnp.tile(jnp.asarray(robot.space.gh10, jnp.float32)[None], (args.batch, 1))
+  fn = rollout._simulate_fn(robot, robot.steps(3.0))
+  hlo = fn.lower(params, rollout.flat_ground(), jnp.zeros((args.batch,), jnp.float32)).compile().as_text()
   n, ops, body = kernel_count(hlo)
   print(f"{jax.devices()[0].platform}: {n} kernel launches per step (while body {body}, batch {args.batch})")
   for op, c in ops.most_common():

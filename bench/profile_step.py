@@ -1,14 +1,15 @@
 """Where one walker step's time goes, measured inside the real compiled step.
 
-    python bench/profile_step.py [--robot coman] [--batch 100] [--steps 50]
+    python bench/profile_step.py [--robot coman] [--batch 100]
 
-Compiles the same batched scan of walker steps that bench_rollout.py times, runs it under
+Compiles the batched rollout that bench_rollout.py times (the shipped natural gait, B
+copies), runs it under
 the JAX profiler, and attributes every executed XLA operation (a fused loop, a dot, a
 LAPACK call, ...) to a piece of the model by the source file and function its HLO
 metadata names (the innermost jaxwalk or MJX frame of the op's call stack).  Because the
 pieces are measured inside one compiled program, their sum is the step, and fusion across
-pieces is accounted to the piece that owns the fused loop's root.  Profiling adds a small
-overhead per operation, so the absolute figures sit a little above bench_rollout.py's.
+pieces is accounted to the piece that owns the fused loop's root.  Profiling adds a cost
+per operation; it is estimated from the unprofiled wall time and removed.
 """
 
 from __future__ import annotations
@@ -22,14 +23,16 @@ import os
 import re
 import sys
 import tempfile
+import time
 
 import jax
 
 sys.path.insert(0, os.path.dirname(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-PIECES = ("MJX rigid body", "sole points and Jacobians", "contact", "implicit solve",
-          "muscles", "reflexes and state machine", "SEA", "energy", "bookkeeping")
+PIECES = ("rigid body (kinematics, M, bias)", "sole points and foot motion", "contact",
+          "implicit solve", "muscles", "reflexes and state machine", "SEA", "energy", "bookkeeping")
+_RIGID, _SOLE, _SOLVE = PIECES[0], PIECES[1], PIECES[3]
 # (file stem, function or None for any) -> piece; the first match walking outward from
 # the innermost frame wins, so walker.py (the caller of everything) only gets its own ops.
 _BY_FILE = {
@@ -38,18 +41,28 @@ _BY_FILE = {
     "delay": "reflexes and state machine", "initiation": "reflexes and state machine",
     "upper_body": "reflexes and state machine", "actuator": "SEA", "energy": "energy",
     "fall": "bookkeeping", "walker": "bookkeeping", "rollout": "bookkeeping",
-    "bench_rollout": "bookkeeping", "solve": "implicit solve", "kinematics": "MJX rigid body",
+    "smooth": _RIGID, "scan": _RIGID, "support": _RIGID, "math": _RIGID,
+    "bench_rollout": "bookkeeping",
 }
-_PHYSICS_SOLVE = ("integrate", "solve", "ldl", "_factor", "_substitute")
+# physics.py and planar.py functions that belong to the solve (the rest is kinematics).
+_SOLVE_FUNCTIONS = ("integrate", "solve", "system_entries", "_accelerations", "forward_dynamics")
 
 
-def _piece(path: str, function: str) -> str | None:
-  if "/mjx/" in path:
-    return "MJX rigid body"
-  stem = os.path.splitext(os.path.basename(path))[0]
-  if stem == "physics":
-    return "implicit solve" if function.startswith(_PHYSICS_SOLVE) else "sole points and Jacobians"
-  return _BY_FILE.get(stem)
+def _piece(stack) -> str | None:
+  """The piece of the innermost jaxwalk or MJX frame of `stack` [(file, function), ...]."""
+  for path, function in stack:
+    stem = os.path.splitext(os.path.basename(path))[0]
+    if "/mjx/" in path or stem in ("physics", "planar"):
+      functions = [f for p, f in stack if "/mjx/" in p or os.path.basename(p) in ("physics.py", "planar.py")]
+      if any(k in f for f in functions for k in _SOLVE_FUNCTIONS):
+        return _SOLVE
+      if stem == "physics" and any(k in f for f in functions for k in ("observe", "foot_damping")) \
+          and not any(k in f for f in functions for k in ("_bodies", "kinematics", "velocities")):
+        return _SOLE
+      return _RIGID
+    if stem in _BY_FILE:
+      return _BY_FILE[stem]
+  return None
 
 
 def _tables(hlo: str):
@@ -86,17 +99,12 @@ def attribute(hlo: str) -> dict[str, str]:
   stack = _tables(hlo)
   out = {}
   for m in re.finditer(r"^\s*(?:ROOT\s+)?%?([\w.\-]+)\s*=.*?stack_frame_id=(\d+)", hlo, re.M):
-    piece = None
-    for path, function in stack(int(m.group(2))):
-      piece = _piece(path, function)
-      if piece is not None:
-        break
-    out[m.group(1)] = piece or "bookkeeping"
+    out[m.group(1)] = _piece(stack(int(m.group(2)))) or "bookkeeping"
   return out
 
 
-def profile(fn, args, steps: int, runs: int = 2):
-  """Per-op total microseconds per step from a profiler trace of `runs` calls of fn."""
+def profile(fn, args, steps: int, runs: int = 1):
+  """(per-op microseconds per step, per-op calls per step) from a trace of `runs` calls."""
   jax.block_until_ready(fn(*args))
   with tempfile.TemporaryDirectory() as tmp:
     jax.profiler.start_trace(tmp, create_perfetto_trace=True)
@@ -106,43 +114,64 @@ def profile(fn, args, steps: int, runs: int = 2):
     path = sorted(glob.glob(f"{tmp}/**/*.trace.json.gz", recursive=True))[-1]
     trace = json.load(gzip.open(path))
   events = trace["traceEvents"] if isinstance(trace, dict) else trace
-  per_op = collections.Counter()
+  per_op, calls = collections.Counter(), collections.Counter()
   for e in events:
     if e.get("ph") == "X":
       per_op[e["name"]] += e["dur"] / (runs * steps)
-  return per_op
+      calls[e["name"]] += 1 / (runs * steps)
+  return per_op, calls
 
 
-def breakdown(robot, batch: int, steps: int = 50):
-  """{piece: (us per step, ops per step)} of the walker step at this batch size."""
-  from bench_rollout import _states, full_step_fn
-  rp, st = _states(robot, batch)
-  fn = full_step_fn(robot, steps)
-  hlo = fn.lower(st, rp).compile().as_text()
+def breakdown_of(fn, args, steps: int) -> dict:
+  """Per-piece cost of the step inside the jitted rollout `fn(*args)` of `steps` steps.
+
+  Returns {"pieces": {piece: (us per step, operations per step)}, "total": us, "ops": n,
+  "overhead_us_per_op": the profiler's own cost per operation, removed from every piece}.
+  The overhead is the profiled total minus the unprofiled wall time, spread evenly over
+  the operations executed.
+  """
+  hlo = fn.lower(*args).compile().as_text()
   owner = attribute(hlo)
-  per_op = profile(fn, (st, rp), steps)
-  out = {p: [0.0, 0] for p in PIECES}
+  jax.block_until_ready(fn(*args))
+  t0 = time.perf_counter()
+  jax.block_until_ready(fn(*args))
+  wall_us = 1e6 * (time.perf_counter() - t0) / steps
+  per_op, calls = profile(fn, args, steps)
+  pieces = {p: [0.0, 0.0] for p in PIECES}
   for name, us in per_op.items():
     if name in owner:
-      out[owner[name]][0] += us
-      out[owner[name]][1] += 1
-  return {p: tuple(v) for p, v in out.items()}
+      pieces[owner[name]][0] += us
+      pieces[owner[name]][1] += calls[name]
+  total_ops = sum(n for _, n in pieces.values())
+  overhead = max(sum(us for us, _ in pieces.values()) - wall_us, 0.0) / max(total_ops, 1e-9)
+  out = {p: (max(us - n * overhead, 0.0), int(round(n))) for p, (us, n) in pieces.items()}
+  return {"pieces": out, "total": sum(us for us, _ in out.values()), "ops": int(round(total_ops)),
+          "overhead_us_per_op": overhead}
 
 
 def main(argv=None):
   ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   ap.add_argument("--robot", default="coman")
   ap.add_argument("--batch", type=int, default=100)
-  ap.add_argument("--steps", type=int, default=50)
   args = ap.parse_args(argv)
+  import jax.numpy as jnp
+  import numpy as np
+  from jaxwalk import rollout
   from jaxwalk.robot import load_robot
-  rows = breakdown(load_robot(args.robot), args.batch, args.steps)
-  total = sum(us for us, _ in rows.values())
-  print(f"| piece (batch {args.batch}) | per step [us] | share | operations |")
+  robot = load_robot(args.robot)
+  shipped = robot.cfg.folder / "params" / "natural.json"
+  x = np.asarray([json.loads(shipped.read_text())["params"][n] for n in robot.space.names])
+  params = jnp.asarray(np.tile(x[None], (args.batch, 1)), jnp.float32)
+  # One chunk of the early-stopping loop: the profiler keeps a bounded number of events.
+  n = rollout.CHUNK
+  fn = rollout._simulate_fn(robot, n)
+  res = breakdown_of(fn, (params, rollout.flat_ground(), jnp.zeros((args.batch,), jnp.float32)), n)
+  print(f"| piece (batch {args.batch}) | per step [us] | share | operations per step |")
   print("|---|---:|---:|---:|")
-  for p, (us, n) in rows.items():
-    print(f"| {p} | {us:.1f} | {100 * us / total:.0f}% | {n} |")
-  print(f"| whole step (profiled) | {total:.1f} | 100% | {sum(n for _, n in rows.values())} |")
+  for p, (us, k) in res["pieces"].items():
+    print(f"| {p} | {us:.1f} | {100 * us / max(res['total'], 1e-9):.0f}% | {k} |")
+  print(f"| whole step | {res['total']:.1f} | 100% | {res['ops']} |")
+  print(f"(profiler overhead removed: {res['overhead_us_per_op']:.2f} us per operation)")
 
 
 if __name__ == "__main__":

@@ -116,6 +116,7 @@ class RobotConfig:
   leg_length: float
   scaling_mass: float
   dt: float
+  engine: str               # rigid-body terms: "planar" (default) or "mjx" (physics.py)
   init_duration: float
   blend_duration: float
   perturbation_speed: float
@@ -193,6 +194,16 @@ def _load_toml(path: pathlib.Path) -> dict:
     raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
 
 
+ENGINES = ("planar", "mjx")
+
+
+def _engine(sim: _Reader) -> str:
+  value = sim.table.get("engine", "planar")
+  if value not in ENGINES:
+    sim._fail("engine", f"must be one of {', '.join(ENGINES)}, got {value!r}")
+  return value
+
+
 def load_robot_config(robot: str | pathlib.Path) -> RobotConfig:
   folder = resolve_robot_dir(robot)
   path = folder / "robot.toml"
@@ -237,7 +248,7 @@ def load_robot_config(robot: str | pathlib.Path) -> RobotConfig:
       name=rob.string("name"), folder=folder, mjcf=mjcf,
       leg_length=rob.number("leg_length", positive=True),
       scaling_mass=rob.number("scaling_mass", positive=True),
-      dt=dt, init_duration=sim.number("init_duration", positive=True),
+      dt=dt, engine=_engine(sim), init_duration=sim.number("init_duration", positive=True),
       blend_duration=sim.number("blend_duration", positive=True),
       perturbation_speed=sim.number("perturbation_speed", nonneg=True),
       stance_threshold=gait.number("stance_threshold", positive=True),

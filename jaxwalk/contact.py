@@ -28,8 +28,8 @@ class ContactParams(NamedTuple):
 
 
 class ContactState(NamedTuple):
-  stuck: jax.Array    # (P,) bool: point in stiction
-  anchor: jax.Array   # (P,) x where stiction began [m]
+  stuck: jax.Array    # (..., P) bool: point in stiction
+  anchor: jax.Array   # (..., P) x where stiction began [m]
 
 
 class ContactForces(NamedTuple):
@@ -64,8 +64,9 @@ def ground_height(x, g: Obstacles):
   return jnp.sum(g.height * bump, axis=-1)
 
 
-def init(n_points: int) -> ContactState:
-  return ContactState(stuck=jnp.zeros((n_points,), bool), anchor=jnp.zeros((n_points,), jnp.float32))
+def init(shape) -> ContactState:
+  """No point stuck; `shape` is that of the sole points, e.g. (feet, points per foot)."""
+  return ContactState(stuck=jnp.zeros(shape, bool), anchor=jnp.zeros(shape, jnp.float32))
 
 
 def normal_force(dz, zdot, p: ContactParams):

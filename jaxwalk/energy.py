@@ -18,8 +18,9 @@ import jax.numpy as jnp
 
 def length_factor(l_norm):
   """g(l_ce/l_opt): piecewise linear through (0, .5), (.5, .5), (1, 1), (1.5, 0); 0 beyond."""
-  return jnp.interp(l_norm, jnp.array([0.0, 0.5, 1.0, 1.5]), jnp.array([0.5, 0.5, 1.0, 0.0]),
-                    left=0.5, right=0.0)
+  # Written out rather than jnp.interp, whose search is a loop per call on the hot path.
+  return jnp.where(l_norm < 0.5, 0.5,
+                   jnp.where(l_norm < 1.0, l_norm, jnp.maximum(1.0 - 2.0 * (l_norm - 1.0), 0.0)))
 
 
 def activation_heat(stim, mass, lam):

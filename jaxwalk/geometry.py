@@ -11,6 +11,9 @@ For muscle i over joint j with sign s (+1 if the muscle's force increases phi_j)
   length      dl = -s rho r0 [sin(phi - phi_max) - sin(phi_ref - phi_max)]  (ankle, knee)
               dl = -s rho r0 (phi - phi_ref)                               (hip, arms)
   l_mtu = l_opt + l_slack + sum_j dl,   tau_j = sum_i s r F_i.
+
+The tables hold one entry per (muscle, joint) pair that exists -- 30 pairs for 22 muscles
+over 10 joints -- so every sine and cosine computed is one that is used.
 """
 
 from __future__ import annotations
@@ -38,34 +41,52 @@ _ANGLE_MAP = {"hip": (math.pi, 1.0), "knee": (math.pi, -1.0), "ankle": (math.pi 
 
 
 class Geometry(NamedTuple):
-  """Dense (muscle, joint) tables; zero sign where a muscle does not span a joint."""
-  sign: jax.Array       # (M, J) s
-  r0: jax.Array         # (M, J) [m]
-  phi_max: jax.Array    # (M, J) [rad]; unused where cosine is False
-  phi_ref: jax.Array    # (M, J) [rad]
-  rho: jax.Array        # (M, J)
-  cosine: jax.Array     # (M, J) bool: lever arm varies with the angle
+  """Per (muscle, joint) pair k, and the static maps between pairs, muscles and joints."""
+  muscle: np.ndarray       # (K,) muscle index of each pair
+  joint: np.ndarray        # (K,) joint index of each pair
+  sign: jax.Array          # (K,) s
+  r0: jax.Array            # (K,) [m]
+  phi_max: jax.Array       # (K,) [rad]; unused where cosine is False
+  phi_ref: jax.Array       # (K,) [rad]
+  rho: jax.Array           # (K,)
+  cosine: np.ndarray       # (K,) bool: lever arm varies with the angle
+  muscle_pairs: np.ndarray  # (M, 2) the pairs of each muscle, -1 padding (<= 2 joints each)
+  joint_pairs: np.ndarray   # (J, W) the pairs acting on each joint, -1 padding
   angle_offset: jax.Array  # (J,) phi = angle_offset + angle_sign * q
   angle_sign: jax.Array    # (J,)
 
+  def pair(self, muscle: int, joint: int) -> int:
+    """Index of the pair (muscle, joint); KeyError if the muscle does not span the joint."""
+    for k in range(len(self.muscle)):
+      if self.muscle[k] == muscle and self.joint[k] == joint:
+        return k
+    raise KeyError((muscle, joint))
 
-def build(specs: dict) -> Geometry:
-  """Tables for MUSCLES from scaled MuscleSpecs keyed by muscle kind ('SOL', ...)."""
-  M, J = len(MUSCLES), len(MUSCLE_JOINTS)
-  sign, r0, phi_max, phi_ref, rho = (np.zeros((M, J)) for _ in range(5))
-  cosine = np.zeros((M, J), bool)
-  for i, name in enumerate(MUSCLES):
+
+def _padded(groups, width=None):
+  width = width or max(len(g) for g in groups)
+  return np.array([list(g) + [-1] * (width - len(g)) for g in groups], np.int32)
+
+
+def build(specs: dict, muscles=MUSCLES, joints=MUSCLE_JOINTS) -> Geometry:
+  """Pair tables for `muscles` over `joints` from scaled MuscleSpecs keyed by kind ('SOL', ...)."""
+  rows = []
+  for i, name in enumerate(muscles):
     kind, side = name.rsplit("_", 1)
     for joint, s, r, pmax, pref, rh in specs[kind].joints:
-      j = MUSCLE_JOINTS.index(f"{joint}_{side}")
-      sign[i, j], r0[i, j], phi_ref[i, j], rho[i, j] = s, r, pref, rh
-      if pmax is not None:
-        cosine[i, j], phi_max[i, j] = True, pmax
-  offset = np.array([_ANGLE_MAP[j.rsplit("_", 1)[0]][0] for j in MUSCLE_JOINTS])
-  asign = np.array([_ANGLE_MAP[j.rsplit("_", 1)[0]][1] for j in MUSCLE_JOINTS])
-  f = lambda a: jnp.asarray(a, jnp.float32)
-  return Geometry(f(sign), f(r0), f(phi_max), f(phi_ref), f(rho), jnp.asarray(cosine),
-                  f(offset), f(asign))
+      j = joints.index(f"{joint}_{side}")
+      rows.append((i, j, s, r, 0.0 if pmax is None else pmax, pref, rh, pmax is not None))
+  cols = list(zip(*rows))
+  muscle, joint = np.array(cols[0], np.int32), np.array(cols[1], np.int32)
+  f = lambda a: jnp.asarray(np.array(a, np.float64), jnp.float32)
+  muscle_pairs = _padded([[k for k in range(len(rows)) if muscle[k] == i] for i in range(len(muscles))], 2)
+  joint_pairs = _padded([[k for k in range(len(rows)) if joint[k] == j] for j in range(len(joints))])
+  offset = np.array([_ANGLE_MAP[j.rsplit("_", 1)[0]][0] for j in joints])
+  asign = np.array([_ANGLE_MAP[j.rsplit("_", 1)[0]][1] for j in joints])
+  return Geometry(muscle=muscle, joint=joint, sign=f(cols[2]), r0=f(cols[3]), phi_max=f(cols[4]),
+                  phi_ref=f(cols[5]), rho=f(cols[6]), cosine=np.array(cols[7], bool),
+                  muscle_pairs=muscle_pairs, joint_pairs=joint_pairs,
+                  angle_offset=f(offset), angle_sign=f(asign))
 
 
 def muscle_angles(g: Geometry, q):
@@ -73,24 +94,42 @@ def muscle_angles(g: Geometry, q):
   return g.angle_offset + g.angle_sign * q
 
 
-def lever_arms(g: Geometry, phi):
-  """(M, J) lever arms r(phi)."""
-  return jnp.where(g.cosine, g.r0 * jnp.cos(phi[None, :] - g.phi_max), g.r0)
+def _gather_sum(values, groups):
+  """sum over each row of `groups` (static indices, -1 = none) of values[index].
+
+  Written as one gather and an add per column: a reduction over so short an axis is a
+  slow operation of its own on XLA CPU, an add fuses with its neighbours.
+  """
+  out = None
+  for col in range(groups.shape[1]):
+    idx = groups[:, col]
+    term = values[np.maximum(idx, 0)]
+    if not np.all(idx >= 0):
+      term = jnp.where(idx >= 0, term, 0.0)
+    out = term if out is None else out + term
+  return out
+
+
+def pair_lever_arms(g: Geometry, phi):
+  """(K,) lever arm r(phi) of every pair."""
+  phi_k = phi[g.joint]
+  return jnp.where(g.cosine, g.r0 * jnp.cos(phi_k - g.phi_max), g.r0)
 
 
 def mtu_lengths(g: Geometry, phi, l_opt, l_slack):
   """(M,) MTU lengths l_opt + l_slack + sum_j dl_j."""
-  dl_cos = jnp.sin(phi[None, :] - g.phi_max) - jnp.sin(g.phi_ref - g.phi_max)
-  dl_lin = phi[None, :] - g.phi_ref
+  phi_k = phi[g.joint]
+  dl_cos = jnp.sin(phi_k - g.phi_max) - jnp.sin(g.phi_ref - g.phi_max)
+  dl_lin = phi_k - g.phi_ref
   dl = -g.sign * g.rho * g.r0 * jnp.where(g.cosine, dl_cos, dl_lin)
-  return l_opt + l_slack + jnp.sum(dl, axis=1)
+  return l_opt + l_slack + _gather_sum(dl, g.muscle_pairs)
 
 
-def joint_torques(g: Geometry, phi, force):
-  """Torques on the MuJoCo joints (J,) from muscle forces (M,).
+def joint_torques(g: Geometry, lever, force):
+  """Torques on the MuJoCo joints (J,) from pair lever arms (K,) and muscle forces (M,).
 
   tau_phi = sum_i s r F_i is the torque in the muscle convention; the joint torque is
   tau_q = tau_phi * dphi/dq = angle_sign * tau_phi, by virtual work.
   """
-  tau_phi = jnp.sum(g.sign * lever_arms(g, phi) * force[:, None], axis=0)
+  tau_phi = _gather_sum(g.sign * lever * force[g.muscle], g.joint_pairs)
   return g.angle_sign * tau_phi

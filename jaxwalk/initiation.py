@@ -80,16 +80,17 @@ def inverse_stimulations(tau_leg, lever, f_l, F_max, angle_sign, s_min, s_max):
   S = |tau| / (r F_max f_l), as if isometric (f_v = 1).  The others rest at S_MIN.  Used
   only during initiation, so the muscles are already loaded when the reflexes take over.
 
-  tau_leg (3,): hip, knee, ankle torques; lever (7, 3): lever arms of LEG_MUSCLES over
-  (hip, knee, ankle); f_l, F_max (7,); angle_sign (3,).
+  tau_leg (3,): hip, knee, ankle torques; lever (3, 2): lever arm of each joint's
+  (raising, lowering) agonist of _AGONISTS over that joint (anything where there is none);
+  f_l, F_max (7,) of LEG_MUSCLES; angle_sign (3,).
   """
-  stim = jnp.full((7,), s_min)
+  stim = [jnp.asarray(s_min, jnp.float32)] * 7
   tau_gh = angle_sign * tau_leg
-  for j, (up, down) in enumerate(_AGONISTS):
-    for idx, active in ((up, tau_gh[j] > 0.0), (down, tau_gh[j] < 0.0)):
+  for j, pair in enumerate(_AGONISTS):
+    for side, (idx, active) in enumerate(zip(pair, (tau_gh[j] > 0.0, tau_gh[j] < 0.0))):
       if idx < 0:
         continue
-      r = jnp.maximum(jnp.abs(lever[idx, j]), 1e-4)
+      r = jnp.maximum(jnp.abs(lever[j, side]), 1e-4)
       need = jnp.abs(tau_gh[j]) / (r * F_max[idx] * jnp.maximum(f_l[idx], 0.05))
-      stim = stim.at[idx].set(jnp.where(active, s_min + need, stim[idx]))
-  return jnp.clip(stim, s_min, s_max)
+      stim[idx] = jnp.where(active, s_min + need, stim[idx])
+  return jnp.clip(jnp.stack(stim), s_min, s_max)

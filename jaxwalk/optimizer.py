@@ -160,7 +160,7 @@ class Optimizer:
         best_stage=pick(m.stage), best_speed=pick(m.average_speed),
         best_cot=pick(m.cost_of_transport), best_distance=pick(m.distance),
         best_time=pick(m.time_walked), fallen=jnp.mean(m.fell.reshape(R, P), axis=1),
-        best_so_far=best_fitness, steps=jnp.max(states.step))
+        best_so_far=best_fitness, steps=jnp.max(states.steps_alive))
     new = OptState(es=es_state, key=key, generation=s.generation + 1, best_u=best_u,
                    best_fitness=best_fitness)
     return new, stats

@@ -47,6 +47,8 @@ class Robot:
   qpos0: np.ndarray           # standing pose on the ground
   dof: dict                   # joint name -> dof (= qpos) index
   act_dof: np.ndarray         # (11,) dofs of ACTUATORS
+  dof_actuator: np.ndarray    # (nv,) index into ACTUATORS of each dof, -1 if unactuated
+  agonist_pairs: np.ndarray   # (2, 3, 2) geometry pair of each leg joint's initiation agonists
   muscle_dof: np.ndarray      # (10,) dofs of geometry.MUSCLE_JOINTS
   muscles: MuscleParams       # (22,) scaled, in geometry.MUSCLES order
   geometry: geometry.Geometry
@@ -158,21 +160,13 @@ def _load(folder: str) -> Robot:
   sea = actuator.SeaParams(**{k: f32(v) for k, v in cols.items()})
   limits = np.array([cfg.joint_limits[n.split("_")[0]] for n in ACTUATORS])
 
-  sites = [i for i in range(m.nsite) if m.site(i).name.startswith("contact_")]
-  point_foot = np.array([0 if m.site(i).name.startswith("contact_L") else 1 for i in sites])
-  # dofs that move each site: the dofs of the site body's ancestors (static support.jac mask).
-  mask = np.zeros((len(sites), m.nv), bool)
-  for k, i in enumerate(sites):
-    b = m.site_bodyid[i]
-    while b > 0:
-      for j in range(m.body_dofnum[b]):
-        mask[k, m.body_dofadr[b] + j] = True
-      b = m.body_parentid[b]
-  mx = mjx.put_model(m)
-  pm = physics.PhysicsModel(
-      mjx_model=mx, data_template=mjx.make_data(mx), site_ids=np.array(sites),
-      point_foot=point_foot, point_dof_mask=mask, root_body=1,
-      pelvis_body=m.body("pelvis").id, dt=cfg.dt)
+  # Sole points of each foot in its body frame, as the MJCF's contact sites place them.
+  feet = [m.body(f"foot_{side}").id for side in "LR"]
+  soles = np.array([[(x, y, cfg.sole_z) for x in cfg.points_x for y in cfg.points_y]
+                    for _ in feet])
+  pm = physics.physics_model(cfg.mjcf, m, feet, soles, m.body("pelvis").id, cfg.engine)
+  if abs(pm.dt - cfg.dt) > 1e-12:
+    raise ConfigError(f"{cfg.mjcf}: timestep {pm.dt} differs from robot.toml dt {cfg.dt}")
 
   dscale = r.time if cfg.scale_durations else 1.0
   gait = GaitParams(threshold=cfg.stance_threshold,
@@ -190,11 +184,22 @@ def _load(folder: str) -> Robot:
       com_kp=cfg.init_com_kp, com_kd=cfg.init_com_kd, weight=weight,
       heel=-min(cfg.points_x), toe=max(cfg.points_x), support=cfg.init_support,
       ramp=cfg.init_ramp, duration=cfg.init_duration, blend=cfg.blend_duration)
+  act_dof = np.array([dof[n] for n in ACTUATORS])
+  dof_actuator = np.full(m.nv, -1, np.int32)
+  dof_actuator[act_dof] = np.arange(len(ACTUATORS))
+  geo = geometry.build(scaled)
+  agonists = np.zeros((2, 3, 2), np.int32)   # pair of each initiation agonist (0 if none)
+  n_leg = len(geometry.LEG_MUSCLES)
+  for side in range(2):
+    for j, pair in enumerate(initiation._AGONISTS):
+      for a, idx in enumerate(pair):
+        if idx >= 0:
+          agonists[side, j, a] = geo.pair(side * n_leg + idx, side * 3 + j)
   return Robot(
       cfg=cfg, human=human, ratios=r, mj_model=m, physics=pm, space=space(cfg), qpos0=qpos0,
-      dof=dof, act_dof=np.array([dof[n] for n in ACTUATORS]),
+      dof=dof, act_dof=act_dof, dof_actuator=dof_actuator, agonist_pairs=agonists,
       muscle_dof=np.array([dof[n] for n in geometry.MUSCLE_JOINTS]),
-      muscles=muscles, geometry=geometry.build(scaled),
+      muscles=muscles, geometry=geo,
       hill=HillConstants(w=human.w, c=human.c, N=human.N, K=human.K, eps_ref=human.eps_ref),
       sea=sea, limits=limits, gait=gait,
       reflex=ReflexConstants(s_min=human.s_min, s_max=human.s_max, k_phi=human.k_phi, weight=weight),

@@ -71,10 +71,10 @@ def _initial_states(robot: Robot, params, push):
   return jax.vmap(one)(params, push)
 
 
-def _chunk(robot: Robot, n_steps: int, state, p, ground: Obstacles):
-  """CHUNK steps of one walk (a walk that has ended stays frozen)."""
-  body = lambda s, _: (walker.step(robot, p, s, ground, n_steps)[0], None)
-  return jax.lax.scan(body, state, None, length=CHUNK)[0]
+def _chunk(robot: Robot, n_steps: int, state, p, ground: Obstacles, k0):
+  """CHUNK steps of one walk from step k0 (a walk that has ended stays frozen)."""
+  body = lambda s, k: (walker.step(robot, p, s, ground, k, n_steps)[0], None)
+  return jax.lax.scan(body, state, k0 + jnp.arange(CHUNK, dtype=jnp.int32))[0]
 
 
 @functools.lru_cache(maxsize=None)
@@ -85,7 +85,7 @@ def _simulate_fn(robot: Robot, n_steps: int):
   def run(params, ground: Obstacles, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
-    chunk = lambda state, p: _chunk(robot, n_steps, state, p, ground)
+    chunk = lambda state, p, k0: _chunk(robot, n_steps, state, p, ground, k0)
 
     def cond(c):
       states, i = c
@@ -93,7 +93,8 @@ def _simulate_fn(robot: Robot, n_steps: int):
 
     def loop(c):
       states, i = c
-      return jax.vmap(chunk)(states, rp), i + 1
+      # The step index is shared by the batch (in_axes None): see walker.step.
+      return jax.vmap(chunk, in_axes=(0, 0, None))(states, rp, i * CHUNK), i + 1
 
     states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     return states
@@ -111,13 +112,11 @@ def _record_fn(robot: Robot, n_steps: int, every: int):
     states = _initial_states(robot, rp, push)
 
     def one(state, p):
-      def frame(s, _):
-        def inner(s2, k):
-          s3, info = walker.step(robot, p, s2, ground, n_steps)
-          return s3, info
-        s, infos = jax.lax.scan(inner, s, jnp.arange(every))
+      def frame(s, k0):
+        inner = lambda s2, k: walker.step(robot, p, s2, ground, k, n_steps)
+        s, infos = jax.lax.scan(inner, s, k0 + jnp.arange(every, dtype=jnp.int32))
         return s, jax.tree_util.tree_map(lambda a: a[0], infos)
-      return jax.lax.scan(frame, state, None, length=n_frames)
+      return jax.lax.scan(frame, state, every * jnp.arange(n_frames, dtype=jnp.int32))
 
     return jax.vmap(one)(states, rp)
 

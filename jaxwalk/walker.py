@@ -11,6 +11,10 @@ One step, in order (PROTOTYPE-NOTES.md: the contact must see this step's kinemat
  6. SEA low-level control (actuator.py) gives the joint torques, plus soft joint limits
  7. physics.integrate, metabolic energy (energy.py), falling (fall.py)
 A fallen particle's state is frozen, so it stays finite and its metrics stay put.
+
+The step counter k is an argument, not part of the state: every walk of a batch takes the
+same steps, so under vmap it stays one scalar, and the time, the gait phase clocks and the
+delay line's ring offset are shared rather than gathered per walk.
 """
 
 from __future__ import annotations
@@ -50,8 +54,7 @@ class WalkerState(NamedTuple):
   muscle: muscle.MuscleState
   contact: contact.ContactState
   gait: gait_state.GaitState
-  delay: delay.DelayLine
-  step: jax.Array          # int32 steps simulated
+  delay: jax.Array         # (length, N_SIGNALS) ring buffer of sensor samples
   x_shift: jax.Array       # int32 whole metres the world was shifted back
   alive: jax.Array         # bool: not fallen, not diverged, not past the end
   fell: jax.Array          # bool
@@ -79,15 +82,6 @@ class StepInfo(NamedTuple):
   com: jax.Array            # (3,) absolute x
 
 
-def _leg_sensor_sample(force_norm, length_norm, phi_k, dphi_k, load):
-  return jnp.concatenate([force_norm, length_norm, jnp.stack([phi_k, dphi_k, load])])
-
-
-def _split_leg(sample):
-  n = len(LEG_MUSCLES)
-  return sample[:n], sample[n:2 * n], sample[2 * n], sample[2 * n + 1], sample[2 * n + 2]
-
-
 def _muscle_lengths(robot, qpos):
   phi = geometry.muscle_angles(robot.geometry, qpos[robot.muscle_dof])
   return phi, geometry.mtu_lengths(robot.geometry, phi, robot.muscles.l_opt, robot.muscles.l_slack)
@@ -97,8 +91,7 @@ def init(robot, params, qvel0=None) -> WalkerState:
   """Standing still on the ground, muscles at rest at S_MIN, springs carrying nothing."""
   qpos = jnp.asarray(robot.qpos0, jnp.float32)
   qvel = jnp.zeros_like(qpos) if qvel0 is None else qvel0
-  n_pts = len(robot.physics.site_ids)
-  cstate = contact.init(n_pts)
+  cstate = contact.init(robot.physics.sole_points.shape[:2])
   obs, _ = physics.observe(robot.physics, qpos, qvel, cstate, contact.flat_ground_height, robot.contact)
   _, l_mtu = _muscle_lengths(robot, qpos)
   mstate = muscle.init(l_mtu, robot.reflex.s_min, robot.muscles, robot.hill)
@@ -108,7 +101,7 @@ def init(robot, params, qvel0=None) -> WalkerState:
   x0 = obs.com[0]
   return WalkerState(
       qpos=qpos, qvel=qvel, sea=sea, muscle=mstate, contact=cstate, gait=gait_state.init(0),
-      delay=delay.init(sample, robot.delay_length), step=jnp.int32(0), x_shift=jnp.int32(0),
+      delay=delay.init(sample, robot.delay_length), x_shift=jnp.int32(0),
       alive=jnp.bool_(True), fell=jnp.bool_(False), diverged=jnp.bool_(False),
       steps_alive=jnp.int32(0), energy=jnp.float32(0.0), x_start=x0, x_init_end=x0, x_last=x0)
 
@@ -119,37 +112,45 @@ def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
   n = len(LEG_MUSCLES)
   f_norm = out.force / robot.muscles.F_max
   l_norm = mstate.l_ce / robot.muscles.l_opt
+  knees = np.array([robot.dof["knee_L"], robot.dof["knee_R"]])
+  pitch = robot.dof["root_pitch"]
   legs = []
   for side in range(2):
-    knee = robot.dof[("knee_L", "knee_R")[side]]
-    phi_k = jnp.pi - qpos[knee]
-    dphi_k = -qvel[knee]
     sl = slice(side * n, (side + 1) * n)
-    legs.append(_leg_sensor_sample(f_norm[sl], l_norm[sl], phi_k, dphi_k, load[side]))
-  pitch = robot.dof["root_pitch"]
+    legs += [f_norm[sl], l_norm[sl],
+             jnp.stack([jnp.pi - qpos[knees[side]], -qvel[knees[side]], load[side]])]
   return jnp.concatenate(legs + [jnp.stack([qpos[pitch], qvel[pitch]])])
 
 
-def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obstacles,
+def _split_leg(sample):
+  n = len(LEG_MUSCLES)
+  return sample[:n], sample[n:2 * n], sample[2 * n], sample[2 * n + 1], sample[2 * n + 2]
+
+
+def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obstacles, k,
          n_steps: int):
-  """Advance one step.  Returns (next state, StepInfo)."""
+  """Advance one step; k is the index of this step (int32, shared by the batch).
+
+  Returns (next state, StepInfo).
+  """
   dt = robot.dt
   pm = robot.physics
+  k = jnp.asarray(k, jnp.int32)
   shift = s.x_shift.astype(jnp.float32) * RECENTER
   ground_fn = lambda x: contact.ground_height(x + shift, ground)
   obs, cstate = physics.observe(pm, s.qpos, s.qvel, s.contact, ground_fn, robot.contact)
-  t = s.step.astype(jnp.float32) * dt
+  t = k.astype(jnp.float32) * dt
 
   # Muscles at the current state, sensors into the delay line.
   phi, l_mtu = _muscle_lengths(robot, s.qpos)
   out = muscle.output(s.muscle, l_mtu, robot.muscles, robot.hill)
   sample = _sensor_sample(robot, s.qpos, s.qvel, s.muscle, l_mtu, obs.foot_load, out)
-  line = delay.push(s.delay, sample)
-  delayed = delay.read(line, robot.delays)
+  delayed = delay.read(s.delay, robot.delays, k)   # every delay is >= 1 step
+  line = delay.push(s.delay, sample, k)
 
   # Gait state from this step's loads and ankle angles.
   ankles = s.qpos[np.array([robot.dof["ankle_L"], robot.dof["ankle_R"]])]
-  gait = gait_state.step(robot.gait, s.gait, obs.foot_load, ankles, s.step)
+  gait = gait_state.step(robot.gait, s.gait, obs.foot_load, ankles, k)
   trailing = gait_state.trailing_double_support(gait)
 
   # Initiation torques (impedance) for the legs.
@@ -157,15 +158,14 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
   leg_dofs = robot.act_dof[:6]
   q_leg = q[leg_dofs].reshape(2, 3)
   qd_leg = s.qvel[leg_dofs].reshape(2, 3)
-  ankle_x = 0.5 * (obs.data.xpos[robot.mj_model.body("foot_L").id, 0]
-                   + obs.data.xpos[robot.mj_model.body("foot_R").id, 0])
+  ankle_x = 0.5 * (obs.foot_origin[0, 0] + obs.foot_origin[1, 0])
   legs_init = initiation.leg_torques(q_leg, qd_leg, obs.com[0] - ankle_x, obs.com_vel[0], t,
                                      params.x_ref_end, robot.init)
 
   # Leg stimulations: reflexes on delayed sensors; during initiation an inverse muscle
   # model makes the muscles carry the impedance torques instead.
   theta, dtheta = delayed[-2], delayed[-1]
-  lever = geometry.lever_arms(robot.geometry, phi)
+  lever = geometry.pair_lever_arms(robot.geometry, phi)
   f_l = muscle.force_length(s.muscle.l_ce, robot.muscles.l_opt, robot.hill)
   initiating = t < robot.init.duration
   n = len(LEG_MUSCLES)
@@ -177,7 +177,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
     reflexes = reflex.leg_stimulations(params, sens, robot.reflex, gait.stance[side], trailing[side])
     sl, jl = slice(side * n, (side + 1) * n), slice(side * 3, side * 3 + 3)
     inverse = initiation.inverse_stimulations(
-        legs_init[side], lever[sl, jl], f_l[sl], robot.muscles.F_max[sl],
+        legs_init[side], lever[robot.agonist_pairs[side]], f_l[sl], robot.muscles.F_max[sl],
         robot.geometry.angle_sign[jl], robot.reflex.s_min, robot.reflex.s_max)
     stims.append(jnp.where(initiating, inverse, reflexes))
   # Arms: P control of the shoulder (against the hips) and the elbow.
@@ -195,7 +195,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
                           robot.reflex.s_min, robot.reflex.s_max)
 
   # Torque references in ACTUATORS order.
-  tau_muscle = geometry.joint_torques(robot.geometry, phi, out.force)   # MUSCLE_JOINTS order
+  tau_muscle = geometry.joint_torques(robot.geometry, lever, out.force)   # MUSCLE_JOINTS order
   legs_muscle = tau_muscle[:6].reshape(2, 3)
   w = initiation.reflex_weight(t, robot.init)
   legs = w * legs_muscle + (1.0 - w) * legs_init
@@ -209,7 +209,9 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
   lo, hi = robot.limits[:, 0], robot.limits[:, 1]
   over = jnp.maximum(q_act - hi, 0.0) + jnp.minimum(q_act - lo, 0.0)
   t_limit = jnp.where(over != 0.0, -cfg.limit_stiffness * over - cfg.limit_damping * qd_act, 0.0)
-  qfrc = jnp.zeros_like(s.qvel).at[robot.act_dof].set(t_load + t_limit)
+  # Joint torques in dof order: the unactuated root dofs get none.
+  t_act = t_load + t_limit
+  qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
   qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
 
   # Energy (after initiation), falling, bookkeeping.
@@ -221,8 +223,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
   diverged = fall.has_diverged(qpos, qvel, robot.fall)
   alive = s.alive & ~fallen & ~diverged
   walking = t >= robot.init.duration
-  next_step = s.step + 1
-  new_alive = alive & (next_step < n_steps)
+  new_alive = alive & (k + 1 < n_steps)
 
   # Re-centre by whole metres once the pelvis is a metre ahead.
   do_shift = qpos[0] > RECENTER
@@ -231,19 +232,22 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
 
   new = WalkerState(
       qpos=qpos, qvel=qvel, sea=sea, muscle=mstate, contact=cstate, gait=gait, delay=line,
-      step=next_step, x_shift=s.x_shift + do_shift.astype(jnp.int32), alive=new_alive,
+      x_shift=s.x_shift + do_shift.astype(jnp.int32), alive=new_alive,
       fell=s.fell | (s.alive & fallen), diverged=s.diverged | (s.alive & diverged),
       steps_alive=s.steps_alive + alive.astype(jnp.int32),
       energy=s.energy + jnp.where(alive & walking, power * dt, 0.0),
       x_start=s.x_start,
-      x_init_end=jnp.where(s.step == robot.steps(robot.init.duration), com_x, s.x_init_end),
+      x_init_end=jnp.where(k == robot.steps(robot.init.duration), com_x, s.x_init_end),
       x_last=jnp.where(alive, com_x, s.x_last))
   # Freeze a particle that is no longer alive: keep its last state, finite and unchanged.
-  new = jax.tree_util.tree_map(lambda a, b: jnp.where(s.alive, a, b), new, s)
+  # The delay line is left to run: nothing reads a frozen walk's sensors, and sparing the
+  # select over the whole buffer is a large share of a step.
+  frozen = jax.tree_util.tree_map(lambda a, b: jnp.where(s.alive, a, b),
+                                  new._replace(delay=None), s._replace(delay=None))
+  new = frozen._replace(delay=line)
 
   info = StepInfo(
       time=t, qpos=s.qpos.at[0].add(shift), qvel=s.qvel, torque=t_load, torque_ref=torque_ref,
-      foot_force=jnp.stack([obs.forces.fx @ physics.foot_matrix(pm), obs.foot_load], axis=-1),
-      stim=stim, act=s.muscle.act, muscle_force=out.force, metabolic_power=power,
-      stance=gait.stance, com=obs.com.at[0].add(shift))
+      foot_force=obs.wrench[:, :2], stim=stim, act=s.muscle.act, muscle_force=out.force,
+      metabolic_power=power, stance=gait.stance, com=obs.com.at[0].add(shift))
   return new, info

@@ -58,13 +58,15 @@ def test_trailing_leg_is_the_one_that_landed_first():
 
 def test_delay_line_returns_samples_from_the_past():
   line = delay.init(jnp.zeros(3), length=5)
-  for k in range(1, 8):
-    line = delay.push(line, jnp.asarray([k, 10 * k, 100 * k], jnp.float32))
-  # Newest is 7; delays 0, 2, 4 give 7, 50, 300.
-  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([0, 2, 4]))), [7, 50, 300])
+  for k in range(7):
+    line = delay.push(line, jnp.asarray([k, 10 * k, 100 * k], jnp.float32), k)
+  # At step 7 the newest sample is step 6's; delays 1, 2, 4 give steps 6, 5, 3.
+  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([1, 2, 4]), 7)), [6, 50, 300])
 
 
 def test_delay_line_starts_filled_with_initial_sample():
   line = delay.init(jnp.asarray([1.0, 2.0]), length=4)
-  line = delay.push(line, jnp.asarray([5.0, 6.0]))
-  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([1, 3]))), [1.0, 2.0])
+  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([1, 3]), 0)), [1.0, 2.0])
+  line = delay.push(line, jnp.asarray([5.0, 6.0]), 0)
+  # Step 0's sample is one step old at step 1; three steps back is still the initial fill.
+  np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([1, 3]), 1)), [5.0, 2.0])

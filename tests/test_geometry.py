@@ -60,11 +60,20 @@ def test_vas_length_by_hand():
 
 
 def test_lever_arms():
-  r = geometry.lever_arms(G, _phi(ankle_L=110.0, knee_L=105.0))
-  assert float(r[M["SOL_L"], J["ankle_L"]]) == pytest.approx(0.05, abs=1e-7)    # at phi_max: r0
+  r = geometry.pair_lever_arms(G, _phi(ankle_L=110.0, knee_L=105.0))
+  pair = lambda m, j: G.pair(M[m], J[j])
+  assert float(r[pair("SOL_L", "ankle_L")]) == pytest.approx(0.05, abs=1e-7)    # at phi_max: r0
   # VAS at 105 deg: 0.06 cos(105 - 165).
-  assert float(r[M["VAS_L"], J["knee_L"]]) == pytest.approx(0.06 * math.cos(math.radians(-60)), abs=1e-7)
-  assert float(r[M["GLU_L"], J["hip_L"]]) == pytest.approx(0.10)                # constant lever
+  assert float(r[pair("VAS_L", "knee_L")]) == pytest.approx(0.06 * math.cos(math.radians(-60)), abs=1e-7)
+  assert float(r[pair("GLU_L", "hip_L")]) == pytest.approx(0.10)                # constant lever
+
+
+def test_pairs_are_the_spanned_joints():
+  """One pair per (muscle, joint) a muscle spans: GAS and HAM two, the rest one."""
+  assert len(G.muscle) == 2 * (7 + 2) + 2 * 4
+  with pytest.raises(KeyError):
+    G.pair(M["SOL_L"], J["knee_L"])
+  assert G.pair(M["GAS_R"], J["knee_R"]) != G.pair(M["GAS_R"], J["ankle_R"])
 
 
 @pytest.mark.parametrize("name, joint, sign", [
@@ -77,7 +86,7 @@ def test_torque_signs_in_mujoco_convention(name, joint, sign):
   plantarflexion, knee flexion, hip extension, shoulder extension and elbow extension are +."""
   for side in "LR":
     force = jnp.zeros(len(geometry.MUSCLES)).at[M[f"{name}_{side}"]].set(100.0)
-    tau = geometry.joint_torques(G, _phi(), force)
+    tau = geometry.joint_torques(G, geometry.pair_lever_arms(G, _phi()), force)
     assert np.sign(float(tau[J[f"{joint}_{side}"]])) == sign
     others = [j for n, j in J.items() if n != f"{joint}_{side}" and
               not (name in ("GAS", "HAM") and n.endswith(side) and n.split("_")[0] in ("ankle", "knee", "hip"))]
@@ -87,7 +96,7 @@ def test_torque_signs_in_mujoco_convention(name, joint, sign):
 def test_torque_magnitude_by_hand():
   # VAS at phi_k = 165: lever r0 = 0.06 m, so 100 N gives 6 Nm (extension: negative q torque).
   force = jnp.zeros(len(geometry.MUSCLES)).at[M["VAS_R"]].set(100.0)
-  tau = geometry.joint_torques(G, _phi(knee_R=165.0), force)
+  tau = geometry.joint_torques(G, geometry.pair_lever_arms(G, _phi(knee_R=165.0)), force)
   assert float(tau[J["knee_R"]]) == pytest.approx(-6.0, rel=1e-5)
 
 
