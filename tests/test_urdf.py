@@ -229,7 +229,7 @@ def _combine(parts):
   return m, com, inertia
 
 
-def _biped_expected(mimic=False):
+def _biped_expected(mimic=False, foot_com_x=0.04):
   """The stick biped's segments (world positions with the pelvis frame at the origin)."""
   finger = {}
   for s, y in (("L", 0.2), ("R", -0.2)):
@@ -249,7 +249,7 @@ def _biped_expected(mimic=False):
     seg[f"thigh_{s}"] = _combine([(4.0, (0.0, y, -0.25), (0.05, 0.06, 0.01))])
     seg[f"shank_{s}"] = _combine([(3.0, (0.01, y, -0.63), (0.04, 0.045, 0.005))])
     seg[f"foot_{s}"] = _combine([(0.5, (0.0, y, -0.85), (1e-4,) * 3),
-                                 (1.0, (0.04, y, -0.89), (0.002, 0.005, 0.006))])
+                                 (1.0, (foot_com_x, y, -0.89), (0.002, 0.005, 0.006))])
     seg[f"upper_arm_{s}"] = _combine(arm[s][:1])
     seg[f"forearm_hand_{s}"] = _combine(arm[s][1:])
   origin = {"trunk": (0, 0, -0.05), "pelvis": (0, 0, -0.05), "upper_body_without_arms": (0, 0, 0.1),
@@ -262,7 +262,7 @@ def _biped_expected(mimic=False):
 
 
 def _check_biped(fig, *, shift=(0.0, 0.0, 0.0), foot=(-0.07, 0.17, 0.1, 0.08), mimic=False,
-                 torso=True, names=None):
+                 torso=True, names=None, foot_com_x=0.04):
   """Compares the figures with the hand-computed ones.
 
   shift: the root frame's origin in the pelvis-origin coordinates of _biped_expected.
@@ -272,7 +272,7 @@ def _check_biped(fig, *, shift=(0.0, 0.0, 0.0), foot=(-0.07, 0.17, 0.1, 0.08), m
   """
   n = (lambda x: x) if names is None else (lambda x: names.get(x, x))
   shift = np.asarray(shift)
-  seg, origin = _biped_expected(mimic)
+  seg, origin = _biped_expected(mimic, foot_com_x)
   assert seg["trunk"][0] == pytest.approx(40.0 + (0.4 if mimic else 0.0))
   if not mimic:
     assert seg["trunk"][1][2] == pytest.approx(9.81 / 40.0)   # (0.5+6+1.36+1.95)/40
@@ -357,12 +357,22 @@ def test_biped_rotated_frames_and_negative_axes(tmp_path):
   assert knee["L"]["source_range_rad"] == ([-2.2, 0.0] if "knee_L" in flips else [0.0, 2.2])
 
 
-def test_biped_root_facing_backward(tmp_path):
-  """A root frame turned by pi about z: detected, figures in the forward frame, a warning."""
+@pytest.mark.parametrize("foot, foot_com_x", [("box", 0.04), ("mesh", 0.0)],
+                         ids=["knees-and-feet", "knees-only"])
+def test_biped_root_facing_backward(tmp_path, foot, foot_com_x):
+  """A root frame turned by pi about z: detected, figures in the forward frame, a warning.
+
+  The knees (flexing backward) tell, and the feet (reaching forward); with a mesh foot whose
+  mass sits under the ankle, the knees alone.
+  """
   yaw = C.rpy_matrix((0.0, 0.0, math.pi))
-  path = C.write_urdf(tmp_path / "back.urdf", *C.biped(), root_rotation=yaw)
+  path = C.write_urdf(tmp_path / "back.urdf", *C.biped(foot, frames=("sole",),
+                                                         foot_com_x=foot_com_x),
+                      root_rotation=yaw)
   fig, warnings = figures_from_urdf(path)
-  _check_biped(fig)
+  extent = (-0.07, 0.17, 0.1, 0.08) if foot == "box" else (
+      -0.25 * HUMAN_LENGTH, 0.75 * HUMAN_LENGTH, 0.055 / 0.152 * HUMAN_LENGTH, 0.08)
+  _check_biped(fig, foot=extent, foot_com_x=foot_com_x)
   assert any("faces backward" in w for w in warnings)
   assert "turned 180 deg" in fig["hip"]["root_frame"]
 
@@ -377,12 +387,16 @@ def test_biped_numbered_joints(tmp_path):
   _check_biped(fig, names=names)
 
 
-def test_biped_mimic_joint_is_locked(tmp_path):
-  """A finger (about y) mimicking the wrist, 2 x wrist + 0.5: locked at 0.5 rad, not an elbow."""
-  fig, warnings = figures_from_urdf(C.write_urdf(tmp_path / "m.urdf", *C.biped(mimic_finger=True)))
+def test_biped_mimic_joints_are_locked(tmp_path):
+  """Mimic joints are locked at multiplier x leader + offset and never take a role.
+
+  A finger (about y) follows the wrist, 2 x 0 + 0.5 rad; a second knee joint (about y)
+  follows the knee, which would otherwise be taken for the ankle.
+  """
+  fig, warnings = figures_from_urdf(C.write_urdf(tmp_path / "m.urdf", *C.biped(mimic=True)))
   _check_biped(fig, mimic=True)
   assert any("mimic" in w and "finger_L" in w for w in warnings)
-  assert "finger_L" in fig["other_movable_joints_locked_at_nominal_pose"]
+  assert {"finger_L", "knee2_L"} <= set(fig["other_movable_joints_locked_at_nominal_pose"])
 
 
 def test_biped_legs_below_a_waist_yaw(tmp_path):
@@ -423,22 +437,27 @@ def test_biped_primitive_feet(tmp_path, foot, extent):
 HUMAN_LENGTH = 0.152 / (0.530 - 0.039) * 0.8
 
 
-@pytest.mark.parametrize("sole, contacts, extent", [
-    # a sole frame 0.08 below the ankle (and a bumper frame in front, not under the ankle)
-    (True, False, (-0.25 * HUMAN_LENGTH, 0.75 * HUMAN_LENGTH, 0.055 / 0.152 * HUMAN_LENGTH, 0.08)),
+HUMAN_FOOT = (-0.25 * HUMAN_LENGTH, 0.75 * HUMAN_LENGTH, 0.055 / 0.152 * HUMAN_LENGTH)
+HUMAN_ANKLE = 0.039 / (0.530 - 0.039) * 0.8
+
+
+@pytest.mark.parametrize("frames, extent", [
+    # a sole frame 0.08 below the ankle, and a bumper frame in front, not under the ankle
+    (("sole", "bumper"), HUMAN_FOOT + (0.08,)),
     # heel and toe frames on the sole as well: they give the length, not the width
-    (True, True, (-0.06, 0.16, 0.055 / 0.152 * 0.22, 0.08)),
-    # nothing at all: the ankle height is human too
-    (False, False, (-0.25 * HUMAN_LENGTH, 0.75 * HUMAN_LENGTH, 0.055 / 0.152 * HUMAN_LENGTH,
-                    0.039 / (0.530 - 0.039) * 0.8)),
-])
-def test_biped_mesh_feet(tmp_path, sole, contacts, extent):
-  bodies, hinges = C.biped("mesh", sole_frame=sole, contact_frames=contacts)
+    (("sole", "heel_toe"), (-0.06, 0.16, 0.055 / 0.152 * 0.22, 0.08)),
+    # only the bumper, which is no sole frame: the ankle height is human too
+    (("bumper",), HUMAN_FOOT + (HUMAN_ANKLE,)),
+    # nothing at all
+    ((), HUMAN_FOOT + (HUMAN_ANKLE,)),
+], ids=["sole", "sole-heel-toe", "bumper-only", "bare"])
+def test_biped_mesh_feet(tmp_path, frames, extent):
+  bodies, hinges = C.biped("mesh", frames=frames)
   fig, warnings = figures_from_urdf(C.write_urdf(tmp_path / "mesh.urdf", bodies, hinges))
   _check_biped(fig, foot=extent)
   assert any(w.startswith("foot L: 1 collision mesh") for w in warnings)
   g = fig["leg_geometry_per_side"]["L"]
-  assert g["sole_z_from_frame_m"] == (pytest.approx(-0.93) if sole else None)
+  assert g["sole_z_from_frame_m"] == (pytest.approx(-0.93) if "sole" in frames else None)
   assert g["sole_z_from_collision_geometry_m"] is None
 
 

@@ -185,20 +185,22 @@ FOOT_SHAPES = {
 }
 
 
-def biped(foot="box", *, sole_frame=False, contact_frames=False, waist="pitch",
-          root="pelvis", legs=("L", "R"), mimic_finger=False):
+def biped(foot="box", *, frames=(), waist="pitch", root="pelvis", legs=("L", "R"),
+          mimic=False, foot_com_x=0.04):
   """The stick biped's bodies and joints.
 
   foot: a key of FOOT_SHAPES.
-  sole_frame: add a massless frame link fixed 0.08 below each ankle (and a bumper frame in
-    front that is not under the ankle).
-  contact_frames: add heel and toe frames on the sole (-0.06 and +0.16 from the ankle).
+  frames: massless frame links fixed to each foot: 'sole' 0.08 below the ankle, 'bumper'
+    0.05 below and 0.1 in front of it (not under the ankle), 'heel_toe' on the sole at -0.06
+    and +0.16 from the ankle.
   waist: 'pitch' (a waist pitch joint) or 'yaw' (a waist yaw joint, so no torso pitch).
   root: 'pelvis' (the legs hang off the root) or 'torso' (the root is the torso and the
     pelvis hangs off it by the waist joint, with the legs below).
   legs: which legs to build.
-  mimic_finger: add a finger on each hand whose joint (about y) mimics the wrist with
-    multiplier 2 and offset 0.5.
+  mimic: add a finger on each hand whose joint (about y) mimics the wrist with multiplier 2
+    and offset 0.5, and a second knee joint (about y, massless link between) that mimics the
+    knee, as in a parallel-linkage knee.
+  foot_com_x: the foot body's COM ahead of the ankle.
   """
   bodies = [Body("pelvis", 10.0, (0.0, 0.0, 0.05), (0.1, 0.12, 0.08)),
             Body("torso", 20.0, (0.0, 0.0, 0.2), (0.5, 0.4, 0.3)),
@@ -230,7 +232,7 @@ def biped(foot="box", *, sole_frame=False, contact_frames=False, waist="pitch",
                      (0.0, 0.2 * y, 0.25), (0.0, 1.0, 0.0), -2.0, 0.0),
                Hinge(f"wrist_{s}", "revolute", f"forearm_{s}", f"hand_{s}",
                      (0.0, 0.2 * y, 0.03), (1.0, 0.0, 0.0), -1.0, 1.0)]
-    if mimic_finger:
+    if mimic:
       bodies.append(Body(f"finger_{s}", 0.2, (0.0, 0.0, -0.03), (1e-5, 1e-5, 1e-5)))
       hinges.append(Hinge(f"finger_{s}", "revolute", f"hand_{s}", f"finger_{s}",
                           (0.0, 0.2 * y, -0.04), (0.0, 1.0, 0.0), -2.0, 2.0,
@@ -245,7 +247,7 @@ def biped(foot="box", *, sole_frame=False, contact_frames=False, waist="pitch",
                Body(f"thigh_{s}", 4.0, (0.0, 0.0, -0.2), (0.05, 0.06, 0.01)),
                Body(f"shank_{s}", 3.0, (0.01, 0.0, -0.18), (0.04, 0.045, 0.005)),
                Body(f"ankle_{s}", 0.5, (0.0, 0.0, 0.0), (1e-4, 1e-4, 1e-4)),
-               Body(f"foot_{s}", 1.0, (0.04, 0.0, -0.04), (0.002, 0.005, 0.006),
+               Body(f"foot_{s}", 1.0, (foot_com_x, 0.0, -0.04), (0.002, 0.005, 0.006),
                     FOOT_SHAPES[foot])]
     hinges += [Hinge(f"hip_yaw_{s}", "revolute", "pelvis", f"hip_yaw_link_{s}", hip,
                      (0.0, 0.0, 1.0), -0.5, 0.5),
@@ -253,22 +255,23 @@ def biped(foot="box", *, sole_frame=False, contact_frames=False, waist="pitch",
                      hip, (1.0, 0.0, 0.0), -0.5, 0.5),
                Hinge(f"hip_pitch_{s}", "revolute", f"hip_roll_link_{s}", f"thigh_{s}", hip,
                      (0.0, 1.0, 0.0), -2.0, 0.5),
-               Hinge(f"knee_{s}", "revolute", f"thigh_{s}", f"shank_{s}", knee,
-                     (0.0, 1.0, 0.0), 0.0, 2.2),
+               Hinge(f"knee_{s}", "revolute", f"thigh_{s}",
+                     f"knee_link_{s}" if mimic else f"shank_{s}", knee, (0.0, 1.0, 0.0), 0.0, 2.2),
                Hinge(f"ankle_pitch_{s}", "revolute", f"shank_{s}", f"ankle_{s}", ankle,
                      (0.0, 1.0, 0.0), -0.8, 0.6),
                Hinge(f"ankle_roll_{s}", "revolute", f"ankle_{s}", f"foot_{s}", ankle,
                      (1.0, 0.0, 0.0), -0.4, 0.4)]
-    sole = (0.0, 0.1 * y, -0.93)
-    if sole_frame:
-      bodies += [Body(f"sole_{s}", None), Body(f"bumper_{s}", None)]
-      hinges += [Hinge(f"sole_{s}", "fixed", f"foot_{s}", f"sole_{s}", sole),
-                 Hinge(f"bumper_{s}", "fixed", f"foot_{s}", f"bumper_{s}",
-                       (0.1, 0.1 * y, -0.9))]
-    if contact_frames:
-      bodies += [Body(f"heel_{s}", None), Body(f"toe_{s}", None)]
-      hinges += [Hinge(f"heel_{s}", "fixed", f"foot_{s}", f"heel_{s}", (-0.06, 0.1 * y, -0.93)),
-                 Hinge(f"toe_{s}", "fixed", f"foot_{s}", f"toe_{s}", (0.16, 0.1 * y, -0.93))]
+    if mimic:
+      bodies.append(Body(f"knee_link_{s}", None))
+      hinges.append(Hinge(f"knee2_{s}", "revolute", f"knee_link_{s}", f"shank_{s}", knee,
+                          (0.0, 1.0, 0.0), 0.0, 2.2, mimic=(f"knee_{s}", 1.0, 0.0)))
+    places = {"sole": [("sole", (0.0, 0.1 * y, -0.93))],
+              "bumper": [("bumper", (0.1, 0.1 * y, -0.9))],
+              "heel_toe": [("heel", (-0.06, 0.1 * y, -0.93)), ("toe", (0.16, 0.1 * y, -0.93))]}
+    for kind in frames:
+      for name, where in places[kind]:
+        bodies.append(Body(f"{name}_{s}", None))
+        hinges.append(Hinge(f"{name}_{s}", "fixed", f"foot_{s}", f"{name}_{s}", where))
   if root == "torso":
     # Positions above are relative to the pelvis frame; the torso frame (the waist point)
     # is now the world origin.
