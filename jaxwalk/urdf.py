@@ -20,6 +20,27 @@ robots number their joints):
   before the elbow best aligned with y that does not merely spin the upper arm about itself;
 - the torso pitch is a joint about y on the path from the hips to the shoulders.
 
+Where a URDF is silent, these choices are made (each comes with a warning):
+
+- pose: the zero pose unless the caller gives joint values; `nominal_pose='arms_down'` turns
+  each arm's first joints by 0 or +-pi/2 until it hangs (arms_down_pose); mimic joints follow
+  their leader (multiplier x leader + offset) and are locked;
+- world frame: the root link's frame, or the first link with mass below a massless dummy
+  root (`world`, `base_link`); turned 180 degrees about z when the knees flex forward about
+  its y (or, with symmetric knee ranges, when the feet point backward);
+- sole: a massless, shapeless frame fixed in the foot about under the ankle (NAO's l_sole),
+  else the lowest collision primitive of the foot, else the human ankle height (0.079 x the
+  hip-to-ankle length);
+- footprint: the collision primitives and fixed frames within a quarter ankle height of the
+  sole, else human proportions (length 0.31 x hip-to-ankle, a quarter of it behind the
+  ankle, width 0.36 x length); meshes are never read;
+- a joint whose child link is missing is dropped; gazebo, transmission and unknown elements
+  are ignored; leftover `${arithmetic}` with numbers and pi is evaluated, other xacro is an
+  error where a number is needed;
+- Atlas-like arms without a shoulder joint about y start the upper arm at the joint before
+  the elbow best aligned with y that does not spin the upper arm about itself; its range is
+  then null, as its sign.
+
 Only the standard library and numpy are used, so the CLI can read a URDF without JAX.
 """
 
@@ -161,6 +182,7 @@ class Geometry(NamedTuple):
 
 
 class Link(NamedTuple):
+  """A <link>: its mass properties and shapes."""
   name: str
   inertial: Inertial | None   # None: no <inertial>, a massless frame
   collisions: tuple           # of Geometry
@@ -168,12 +190,14 @@ class Link(NamedTuple):
 
 
 class Mimic(NamedTuple):
+  """A <mimic>: this joint = multiplier x leader + offset."""
   joint: str
   multiplier: float
   offset: float
 
 
 class Joint(NamedTuple):
+  """A <joint> between two links."""
   name: str
   kind: str                   # revolute, continuous, prismatic, fixed, floating, planar
   parent: str
@@ -231,6 +255,7 @@ class _Parser:
     self.warnings = warnings
 
   def fail(self, where: str, what: str):
+    """Raises the one-line UrdfError for element `where`."""
     raise UrdfError(f"{self.path}: {where}: {what}")
 
   def numbers(self, text: str | None, n: int, where: str, default=None) -> tuple:
@@ -251,6 +276,7 @@ class _Parser:
     return values
 
   def number(self, text, where, default=None) -> float:
+    """One number from an attribute (see numbers)."""
     return self.numbers(text, 1, where, None if default is None else (default,))[0]
 
   def _expand(self, text: str, where: str) -> str:
@@ -280,6 +306,7 @@ class _Parser:
     return homogeneous(rpy_matrix(rpy), xyz)
 
   def inertial(self, element, where: str) -> Inertial | None:
+    """An <inertial>, its tensor turned into link axes; refuses negative mass or inertia."""
     if element is None:
       return None
     mass_el = element.find("mass")
@@ -304,6 +331,7 @@ class _Parser:
     return Inertial(mass, pose[:3, 3].copy(), rot @ local @ rot.T)
 
   def geometries(self, link_el, tag: str, where: str) -> tuple:
+    """The shapes of a link's <collision> (or <visual>) elements; meshes keep no size."""
     out = []
     for g in link_el.findall(tag):
       shape = g.find("geometry")
@@ -325,12 +353,14 @@ class _Parser:
     return tuple(out)
 
   def link(self, el) -> Link:
+    """A <link> element."""
     name = el.get("name")
     where = f"link {name!r}"
     return Link(name, self.inertial(el.find("inertial"), where),
                 self.geometries(el, "collision", where), self.geometries(el, "visual", where))
 
   def joint(self, el) -> Joint:
+    """A <joint> element; the axis defaults to x and is normalized, as URDF says."""
     name = el.get("name")
     where = f"joint {name!r}"
     kind = el.get("type")
@@ -447,7 +477,8 @@ def parse_urdf(path) -> tuple[Urdf, list]:
 
   for j in joints.values():
     if j.mimic is not None and j.mimic.joint not in joints:
-      parser.fail(f"joint {j.name!r}", f"mimics joint {j.mimic.joint!r}, which is not defined")
+      warnings.append(f"joint {j.name!r} mimics joint {j.mimic.joint!r}, which is not in the "
+                      f"tree: locked at its offset {j.mimic.offset:g}")
   roots = [name for name in links if name not in parent]
   if not roots:
     raise UrdfError(f"{path}: not a tree: every link has a parent joint (a cycle)")
@@ -535,6 +566,7 @@ def _ancestors(urdf: Urdf, link: str) -> list:
 
 
 def _mass(link: Link) -> float:
+  """A link's mass, 0 for a frame without <inertial>."""
   return 0.0 if link.inertial is None else link.inertial.mass
 
 
@@ -561,7 +593,8 @@ def joint_angles(urdf: Urdf, values: dict) -> dict:
     if name in values:
       v = float(values[name])
     elif j.mimic is not None and name not in seen:
-      v = j.mimic.multiplier * value(j.mimic.joint, seen + (name,)) + j.mimic.offset
+      lead = value(j.mimic.joint, seen + (name,)) if j.mimic.joint in urdf.joints else 0.0
+      v = j.mimic.multiplier * lead + j.mimic.offset
     else:
       v = 0.0
     q[name] = v
@@ -639,6 +672,7 @@ def _lowest_point(urdf: Urdf, pose: Pose, link: str) -> float:
 
 
 def _y_alignment(pose: Pose, joint: str) -> float:
+  """|cos| of the angle between a joint's world axis and y (1: a pitch joint)."""
   return abs(float(pose.joint_axis[joint][1]))
 
 
@@ -647,6 +681,7 @@ def _y_alignment(pose: Pose, joint: str) -> float:
 # ----------------------------------------------------------------------------------------
 
 class Leg(NamedTuple):
+  """One leg's three sagittal joints and its foot."""
   side: str                  # L (+y) or R (-y)
   hip: str                   # joint names
   knee: str
@@ -656,6 +691,7 @@ class Leg(NamedTuple):
 
 
 class Arm(NamedTuple):
+  """One arm's chain and the joints that cut it into upper arm and forearm."""
   side: str
   root: str                  # the arm's first joint off the trunk
   chain: tuple               # movable, non-mimic revolute joints from root to the hand
@@ -665,6 +701,7 @@ class Arm(NamedTuple):
 
 
 class Skeleton(NamedTuple):
+  """The joints the walking model keeps."""
   legs: dict                 # side -> Leg
   arms: dict                 # side -> Arm (empty unless both arms were found)
   torso: str | None          # torso pitch joint
@@ -673,11 +710,13 @@ class Skeleton(NamedTuple):
 
 
 def _is_free_revolute(urdf: Urdf, name: str) -> bool:
+  """A revolute joint that may take a role: mimic joints follow another and are locked."""
   j = urdf.joints[name]
   return j.kind in _REVOLUTE and j.mimic is None
 
 
 def _pitch_joints(urdf: Urdf, pose: Pose, joints, alignment=PITCH_ALIGNMENT) -> list:
+  """The joints of `joints` that may take a role and turn about y at this pose."""
   return [j for j in joints if _is_free_revolute(urdf, j) and _y_alignment(pose, j) >= alignment]
 
 
@@ -948,6 +987,7 @@ def arms_down_pose(urdf: Urdf, q: dict, base=None) -> dict:
 
 
 def _within_limits(urdf: Urdf, joint: str, value: float) -> bool:
+  """Whether a value lies in the joint's limits (always, for unlimited joints)."""
   j = urdf.joints[joint]
   if j.lower is None or j.upper is None:
     return True
@@ -1102,6 +1142,7 @@ def _clean(x) -> float:
 
 
 def _vec(v) -> list:
+  """A vector as a JSON list of clean floats."""
   return [_clean(x) for x in v]
 
 
@@ -1214,6 +1255,7 @@ def _segments(urdf: Urdf, pose: Pose, skel: Skeleton, feet: dict, model: str,
 
 
 def _leg_geometry(pose: Pose, leg: Leg, foot: Foot) -> dict:
+  """One side of `leg_geometry_per_side`: joint positions, lengths, sole and footprint."""
   hip, knee, ankle = (pose.joint_pos[j] for j in (leg.hip, leg.knee, leg.ankle))
   thigh, shank = knee - hip, ankle - knee
   return {
@@ -1402,6 +1444,7 @@ def _feet_at(urdf: Urdf, pose: Pose, legs: dict) -> dict:
 
 
 def _arm_lengths(pose: Pose, arm: Arm) -> dict:
+  """Shoulder-to-elbow and elbow-to-wrist distances (3-D) at the nominal pose."""
   shoulder = pose.joint_pos[arm.shoulder]
   out = {"shoulder_to_elbow_m": None, "elbow_to_wrist_m": None, "wrist_joint": arm.wrist}
   if arm.elbow:

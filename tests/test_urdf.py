@@ -20,6 +20,7 @@ REL, ABS = 6e-6, 1e-9
 
 
 def _expected(robot):
+  """robot-data's figures for one robot (tests/data/urdf/expected_<robot>.json)."""
   return json.loads((DATA / f"expected_{robot}.json").read_text())
 
 
@@ -49,11 +50,13 @@ def _mismatches(ours, ref, path=""):
 
 
 def _assert_matches(ours, ref, what):
+  """Fails with the first mismatches listed."""
   bad = _mismatches(ours, ref, what)
   assert not bad, f"{len(bad)} mismatch(es):\n" + "\n".join(bad[:20])
 
 
 def _without(d, keys):
+  """A dict without some keys."""
   return {k: v for k, v in d.items() if k not in keys}
 
 
@@ -75,7 +78,8 @@ def test_nao_reproduces_robot_data():
   edges at y +0.0349 and -0.0281 on the left foot), with a warning.
   """
   exp = _expected("nao")
-  fig, warnings = figures_from_urdf(DATA / exp["urdf"], nominal_pose=_pi_pose(exp["nominal_pose_rad"]))
+  fig, warnings = figures_from_urdf(DATA / exp["urdf"],
+                                    nominal_pose=_pi_pose(exp["nominal_pose_rad"]))
   for key in ("total_mass_kg", "joints", "sole_z_in_root_frame_m", "arm_lengths_nominal_pose",
               "whole_body_com", "other_movable_joints_locked_at_nominal_pose",
               "segments_model_A_nominal_pose", "segments_model_B_nominal_pose"):
@@ -110,6 +114,7 @@ def test_nao_arms_down_finds_robot_data_nominal_pose():
 
 
 def test_nao_zero_pose_warns_that_the_arms_do_not_hang():
+  """At the zero pose NAO's arms point forward: figures still come, with a warning."""
   fig, warnings = figures_from_urdf(DATA / "nao" / "nao.urdf")
   assert any("does not hang down" in w for w in warnings)
   assert fig["joints"]["hip_pitch"]["L"]["source_name"] == "LHipPitch"
@@ -209,6 +214,7 @@ def test_atlas_with_head_and_imu_reproduces_robot_data(tmp_path):
 
 
 def test_atlas_arms_down_finds_robot_data_nominal_pose():
+  """arm_shx -+pi/2 hangs the T-pose arms down, arm_ely pi/2 turns the elbow axis into y."""
   exp = _expected("atlas")
   fig, _ = figures_from_urdf(DATA / exp["urdf"], nominal_pose="arms_down")
   assert fig["nominal_pose"]["joint_values_rad"] == pytest.approx(_pi_pose(exp["nominal_pose_rad"]))
@@ -291,7 +297,8 @@ def _check_biped(fig, *, shift=(0.0, 0.0, 0.0), foot=(-0.07, 0.17, 0.1, 0.08), m
     assert np.asarray(e["inertia_com_kgm2"]) == pytest.approx(inertia, abs=1e-9), key
     assert e["Iyy_com_kgm2"] == pytest.approx(inertia[1, 1], abs=1e-9), key
   for s, y in (("L", 1.0), ("R", -1.0)):
-    assert a[f"thigh_{s}"]["distal_joint"] == {"name": n(f"knee_{s}"), "position_m": [0.0, 0.0, -0.4]}
+    assert a[f"thigh_{s}"]["distal_joint"]["name"] == n(f"knee_{s}")
+    assert a[f"thigh_{s}"]["distal_joint"]["position_m"] == pytest.approx([0.0, 0.0, -0.4])
     assert a[f"thigh_{s}"]["segment_length_sagittal_m"] == pytest.approx(0.4)
     assert a[f"shank_{s}"]["distal_joint"]["position_m"] == pytest.approx([0.0, 0.0, -0.4])
     assert a[f"foot_{s}"]["sole_point_m"] == pytest.approx([0.0, 0.0, -foot[3]])
@@ -311,7 +318,8 @@ def _check_biped(fig, *, shift=(0.0, 0.0, 0.0), foot=(-0.07, 0.17, 0.1, 0.08), m
     assert g["foot_width_m"] == pytest.approx(foot[2])
     assert g["ankle_height_above_sole_m"] == pytest.approx(foot[3])
     j = fig["joints"]
-    for role, name, rng in (("hip_pitch", "hip_pitch", [-2.0, 0.5]), ("knee_pitch", "knee", [0.0, 2.2]),
+    for role, name, rng in (("hip_pitch", "hip_pitch", [-2.0, 0.5]),
+                            ("knee_pitch", "knee", [0.0, 2.2]),
                             ("ankle_pitch", "ankle_pitch", [-0.8, 0.6]),
                             ("shoulder_pitch", "shoulder_pitch", [-3.0, 1.0]),
                             ("elbow_pitch", "elbow", [-2.0, 0.0])):
@@ -320,10 +328,12 @@ def _check_biped(fig, *, shift=(0.0, 0.0, 0.0), foot=(-0.07, 0.17, 0.1, 0.08), m
   assert fig["total_mass_kg"] == pytest.approx(sum(seg[k][0] for k in a))
   assert fig["sole_z_in_root_frame_m"] == pytest.approx(-0.85 - foot[3] - shift[2])
   if torso:
-    assert b["pelvis"]["distal_joint"] == {"name": n("waist"), "position_m": [0.0, 0.0, 0.15]}
+    assert b["pelvis"]["distal_joint"]["name"] == n("waist")
+    assert b["pelvis"]["distal_joint"]["position_m"] == pytest.approx([0.0, 0.0, 0.15])
 
 
 def test_biped_plain(tmp_path):
+  """The stick biped as written plainly: every figure as computed by hand."""
   fig, warnings = figures_from_urdf(C.write_urdf(tmp_path / "b.urdf", *C.biped()))
   _check_biped(fig)
   assert fig["joints"]["torso_pitch"]["source_name"] == "waist"
@@ -428,6 +438,7 @@ def test_biped_torso_root_with_waist_pitch_to_the_pelvis(tmp_path):
     ("cylinders", (-0.07, 0.17, 0.1, 0.08)),
 ])
 def test_biped_primitive_feet(tmp_path, foot, extent):
+  """Footprints of boxes, spheres and cylinders within a quarter ankle height of the sole."""
   fig, _ = figures_from_urdf(C.write_urdf(tmp_path / f"{foot}.urdf", *C.biped(foot)))
   _check_biped(fig, foot=extent)
   assert fig["leg_summary"]["foot_length_m"] == pytest.approx(0.24)
@@ -452,6 +463,7 @@ HUMAN_ANKLE = 0.039 / (0.530 - 0.039) * 0.8
     ((), HUMAN_FOOT + (HUMAN_ANKLE,)),
 ], ids=["sole", "sole-heel-toe", "bumper-only", "bare"])
 def test_biped_mesh_feet(tmp_path, frames, extent):
+  """Mesh-only feet: sole frame, frames on the sole, else human proportions; a warning."""
   bodies, hinges = C.biped("mesh", frames=frames)
   fig, warnings = figures_from_urdf(C.write_urdf(tmp_path / "mesh.urdf", bodies, hinges))
   _check_biped(fig, foot=extent)
@@ -479,6 +491,7 @@ def test_biped_unknown_elements_and_xacro_leftovers(tmp_path):
 
 
 def test_biped_missing_child_link_is_skipped(tmp_path):
+  """A joint to a link the file does not define: warned about and dropped."""
   extra = ('  <joint name="camera" type="revolute"><parent link="head"/><child link="camera"/>'
            '<axis xyz="0 1 0"/><limit lower="0" upper="1"/></joint>')
   fig, warnings = figures_from_urdf(C.write_urdf(tmp_path / "c.urdf", *C.biped(), extra=extra))
@@ -501,6 +514,7 @@ def test_biped_nominal_pose_given(tmp_path):
 # ----------------------------------------------------------------------------------------
 
 def _tiny(links, joints):
+  """A URDF of bare links joined by fixed joints (name, parent, child)."""
   body = "".join(f'<link name="{n}"/>' for n in links)
   body += "".join(f'<joint name="{n}" type="fixed"><parent link="{p}"/><child link="{c}"/></joint>'
                   for n, p, c in joints)
@@ -508,29 +522,35 @@ def _tiny(links, joints):
 
 
 def _one_leg(tmp_path):
+  """The biped without its right leg."""
   return C.write_urdf(tmp_path / "bad.urdf", *C.biped(legs=("L",)))
 
 
 def _no_ankle_pitch(tmp_path):
+  """The biped with its right ankle pitch turned into a roll."""
   bodies, hinges = C.biped()
   hinges = [h._replace(axis=(1.0, 0.0, 0.0)) if h.name == "ankle_pitch_R" else h for h in hinges]
   return C.write_urdf(tmp_path / "bad.urdf", bodies, hinges)
 
 
 def _negative_mass(tmp_path):
+  """The biped with a shank of -1 kg."""
   bodies, hinges = C.biped()
   bodies = [b._replace(mass=-1.0) if b.name == "shank_L" else b for b in bodies]
   return C.write_urdf(tmp_path / "bad.urdf", bodies, hinges)
 
 
 def _bad_inertia(tmp_path):
+  """The biped with a shank whose Iyy is negative."""
   bodies, hinges = C.biped()
   bodies = [b._replace(inertia=(0.04, -0.045, 0.005)) if b.name == "shank_L" else b for b in bodies]
   return C.write_urdf(tmp_path / "bad.urdf", bodies, hinges)
 
 
 def _text(content):
+  """A maker of a file holding `content`."""
   def write(tmp_path):
+    """Writes the file."""
     path = tmp_path / "bad.urdf"
     path.write_text(content)
     return path
@@ -554,6 +574,7 @@ def _text(content):
 ], ids=["missing", "not-xml", "xacro-file", "not-urdf", "two-parents", "cycle", "two-roots",
         "no-parent", "one-leg", "no-ankle", "negative-mass", "bad-inertia"])
 def test_bad_input(tmp_path, make, message):
+  """Each bad file gives one line of UrdfError that names the problem."""
   with pytest.raises(UrdfError) as info:
     figures_from_urdf(make(tmp_path))
   text = str(info.value)
@@ -562,6 +583,7 @@ def test_bad_input(tmp_path, make, message):
 
 
 def test_bad_nominal_pose_and_xacro_expression(tmp_path):
+  """A mistyped joint in nominal_pose; a ${property} no arithmetic can evaluate."""
   path = C.write_urdf(tmp_path / "b.urdf", *C.biped())
   with pytest.raises(UrdfError, match="nominal_pose names joint 'elbo'"):
     figures_from_urdf(path, nominal_pose={"elbo": 1.0})

@@ -17,6 +17,7 @@ import numpy as np
 
 
 class Shape(NamedTuple):
+  """A collision shape."""
   kind: str                         # box, sphere, cylinder or mesh
   size: tuple                       # box (x, y, z); sphere (r,); cylinder (r, length)
   centre: tuple                     # from the body's frame origin, world axes
@@ -24,6 +25,7 @@ class Shape(NamedTuple):
 
 
 class Body(NamedTuple):
+  """A link, described in world axes."""
   name: str
   mass: float | None                # None: no <inertial> at all
   com: tuple = (0.0, 0.0, 0.0)      # from the body's frame origin, world axes
@@ -32,6 +34,7 @@ class Body(NamedTuple):
 
 
 class Hinge(NamedTuple):
+  """A joint, described in world terms at the zero pose."""
   name: str
   kind: str                         # revolute, continuous, fixed, ...
   parent: str
@@ -44,6 +47,7 @@ class Hinge(NamedTuple):
 
 
 def rpy_matrix(rpy):
+  """URDF roll-pitch-yaw, written out independently of jaxwalk.urdf."""
   r, p, y = rpy
   rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
   ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
@@ -60,6 +64,7 @@ def matrix_rpy(m):
 
 
 def _fmt(values, xacro=False):
+  """Numbers for an XML attribute; +-pi/2 as ${pi/2} when `xacro`."""
   out = []
   for v in values:
     if xacro and abs(abs(v) - math.pi / 2) < 1e-12:
