@@ -1074,7 +1074,7 @@ def _sole_frame(urdf: Urdf, pose: Pose, leg: Leg):
 
 
 def foot_figures(urdf: Urdf, pose: Pose, leg: Leg, warnings: list) -> Foot:
-  """Sole height and footprint of one foot, with the fallbacks documented in the README.
+  """Sole height and footprint of one foot, with the fallbacks of the module docstring.
 
   Sole: a sole frame if the foot has one, else the lowest collision primitive, else the
   human ankle height relative to the leg.  Footprint: the collision primitives (and fixed

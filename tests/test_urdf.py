@@ -103,6 +103,7 @@ def test_nao_reproduces_robot_data():
   assert any("foot L" in w and "mesh" in w and "'l_sole'" in w for w in warnings)
   assert any("mimic" in w for w in warnings)
   assert any("<gazebo>" in w and "<transmission>" in w for w in warnings)
+  assert json.loads(json.dumps(fig)) == fig
 
 
 def test_nao_arms_down_finds_robot_data_nominal_pose():
@@ -344,6 +345,7 @@ def test_biped_plain(tmp_path):
       ["neck"] + [f"{j}_{s}" for j in ("hip_yaw", "hip_roll", "ankle_roll", "shoulder_roll",
                                          "wrist") for s in "LR"])
   assert warnings == []          # a box foot, no meshes: nothing left open
+  assert json.loads(json.dumps(fig)) == fig                  # plain JSON, no numpy types
   # links without <inertial> or with zero mass are massless: in no segment's list
   assert "hip_yaw_link_L" not in fig["segments_model_A_nominal_pose"]["trunk"]["links"]
   # the arms already hang: the heuristic leaves the pose alone
@@ -488,6 +490,19 @@ def test_biped_unknown_elements_and_xacro_leftovers(tmp_path):
   text = "\n".join(warnings)
   for part in ("<gazebo>", "<transmission>", "<foo>", "xacro:property", "evaluated leftover"):
     assert part in text
+
+
+def test_biped_under_a_world_dummy(tmp_path):
+  """A massless `world` link holding the pelvis 1 m up by a fixed joint: the pelvis frame is
+  the world frame, as if `world` were not there."""
+  bodies, hinges = C.biped()
+  up = np.array([0.0, 0.0, 1.0])
+  hinges = [h._replace(position=tuple(np.asarray(h.position) + up)) for h in hinges]
+  bodies = [C.Body("world", None)] + bodies
+  hinges = [C.Hinge("world_joint", "fixed", "world", "pelvis", tuple(up))] + hinges
+  fig, _ = figures_from_urdf(C.write_urdf(tmp_path / "w.urdf", bodies, hinges))
+  _check_biped(fig)
+  assert fig["hip"]["root_frame"] == "pelvis"
 
 
 def test_biped_missing_child_link_is_skipped(tmp_path):
