@@ -13,7 +13,9 @@ the same for 100 or 600 particles, so a whole speed sweep costs about what one r
 
 One generation -- ask, batched rollout of every run's population, tell, best-so-far -- is
 one jitted function of an explicit state pytree (OptState); the Python loop around it
-only logs and checkpoints.
+only logs and checkpoints.  The batch of R * P walks is spread over every visible device
+(sharding.py); the state stays replicated, so the result does not depend on the number of
+devices beyond the order of float32 reductions.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import numpy as np
 from evosax.algorithms import CMA_ES
 
 from jaxwalk import rollout as rollout_mod
+from jaxwalk import sharding
 from jaxwalk.contact import Obstacles, flat_ground
 from jaxwalk.robot import Robot
 
@@ -82,12 +85,16 @@ class GenerationStats(NamedTuple):
   fallen: jax.Array          # share of particles that fell
   best_so_far: jax.Array
   steps: jax.Array           # most steps any particle of the batch simulated
+  fitness: jax.Array         # (R, P) every particle's fitness (before the bound penalty)
 
 
 class Optimizer:
   """Static pieces: the robot, the strategy and the compiled generation."""
 
-  def __init__(self, robot: Robot, cfg: OptimizerConfig, ground: Obstacles | None = None):
+  def __init__(self, robot: Robot, cfg: OptimizerConfig, ground: Obstacles | None = None,
+               devices: int | None = None):
+    """devices: how many of the visible devices the batch is spread over (default all, or
+    $JAXWALK_DEVICES); not part of the run's identity."""
     if cfg.popsize < 4:
       raise ValueError(f"popsize {cfg.popsize}: CMA-ES needs at least 4 particles")
     if not cfg.runs:
@@ -103,7 +110,16 @@ class Optimizer:
                               jnp.float32)
     self.has_target = jnp.asarray([r.target_speed is not None for r in cfg.runs])
     self.n_steps = robot.steps(cfg.duration)
-    self._generation = jax.jit(self._generation_impl)
+    self.mesh = sharding.make_mesh(devices)
+    self.replicated = sharding.replicated(self.mesh)
+    self._simulate = sharding.shard_batch(rollout_mod._simulate_fn(robot, self.n_steps), self.mesh)
+    self._generation = jax.jit(self._generation_impl, out_shardings=self.replicated)
+    self._evaluate = jax.jit(self._evaluate_impl, out_shardings=self.replicated)
+    self._record = jax.jit(self._record_impl, out_shardings=self.replicated)
+
+  @property
+  def n_devices(self) -> int:
+    return self.mesh.size
 
   # -- state ------------------------------------------------------------------------------
   def init(self) -> OptState:
@@ -118,7 +134,12 @@ class Optimizer:
     # Strong dtypes from the start: evosax's init returns weakly typed leaves and tell()
     # strongly typed ones, which would compile generation 0 twice and could make a
     # resumed run differ from an uninterrupted one.
-    return jax.tree_util.tree_map(lambda a: jnp.array(a, dtype=jnp.asarray(a).dtype), state)
+    state = jax.tree_util.tree_map(lambda a: jnp.array(a, dtype=jnp.asarray(a).dtype), state)
+    return self.place(state)
+
+  def place(self, state: OptState) -> OptState:
+    """The state replicated over the mesh (a no-op for a state that already is)."""
+    return jax.device_put(state, self.replicated)
 
   def to_params(self, u):
     return self.lower + self.span * jnp.clip(u, 0.0, 1.0)
@@ -160,7 +181,7 @@ class Optimizer:
         best_stage=pick(m.stage), best_speed=pick(m.average_speed),
         best_cot=pick(m.cost_of_transport), best_distance=pick(m.distance),
         best_time=pick(m.time_walked), fallen=jnp.mean(m.fell.reshape(R, P), axis=1),
-        best_so_far=best_fitness, steps=jnp.max(states.step))
+        best_so_far=best_fitness, steps=jnp.max(states.step), fitness=fit)
     new = OptState(es=es_state, key=key, generation=s.generation + 1, best_u=best_u,
                    best_fitness=best_fitness)
     return new, stats
@@ -168,13 +189,46 @@ class Optimizer:
   def _generation_impl(self, s: OptState):
     asked = self._ask(s)
     _, _, x, push, *_ = asked
-    states = rollout_mod._simulate_fn(self.robot, self.n_steps)(x, self.ground, push)
+    states = self._simulate(x, self.ground, push)
     return self._tell(s, asked, states)
 
   def generation(self, s: OptState):
     """Run one generation -- ask, every rollout, tell -- as one jitted call.
     Returns (next OptState, GenerationStats)."""
-    return self._generation(s)
+    return self._generation(self.place(s))
+
+  # -- batches of single walks (re-evaluation, recorded replays) --------------------------
+  def _evaluate_impl(self, x, push, target, has):
+    states = self._simulate(x, self.ground, push)
+    return rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has)
+
+  def evaluate(self, params, push, target_speed) -> rollout_mod.Metrics:
+    """Metrics of N walks of `cfg.duration` over the mesh, one jitted call.
+
+    params (N, 20) in the bounds, push (N,) initial forward speeds [m/s], target_speed (N,)
+    with None for natural speed.  Returns Metrics of (N,) numpy arrays.
+    """
+    has = np.asarray([v is not None for v in target_speed])
+    target = np.asarray([0.0 if v is None else v for v in target_speed], np.float32)
+    m = self._evaluate(jnp.asarray(params, jnp.float32), jnp.asarray(push, jnp.float32),
+                       jnp.asarray(target), jnp.asarray(has))
+    return jax.tree_util.tree_map(np.asarray, m)
+
+  def _record_impl(self, x, push, target, has):
+    fn = rollout_mod._record_fn(self.robot, self.n_steps, rollout_mod.RECORD_EVERY)
+    states, infos = sharding.shard_batch(fn, self.mesh)(x, self.ground, push)
+    return rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has), infos
+
+  def record(self, params, target_speed):
+    """Nominal (unpushed) walks of N parameter sets, recorded, as one jitted call over the
+    mesh.  Returns (Metrics of (N,) numpy arrays, StepInfo of (N, T, ...) numpy arrays); see
+    rollout.trajectory_dict for one walk's trajectory."""
+    n = len(target_speed)
+    has = np.asarray([v is not None for v in target_speed])
+    target = np.asarray([0.0 if v is None else v for v in target_speed], np.float32)
+    m, infos = self._record(jnp.asarray(params, jnp.float32), jnp.zeros((n,), jnp.float32),
+                            jnp.asarray(target), jnp.asarray(has))
+    return jax.tree_util.tree_map(np.asarray, (m, infos))
 
   # -- results ------------------------------------------------------------------------------
   def best_params(self, s: OptState) -> np.ndarray:
@@ -190,33 +244,45 @@ class Optimizer:
     u = np.clip(np.asarray(u, np.float64), 0.0, 1.0)
     return np.clip(sp.from_unit(u), sp.lower, sp.upper)   # exactly inside, in float64
 
-  def reevaluate(self, params: np.ndarray, run: int, seed: int):
-    """The thesis's check of a best solution: a nominal walk and `reevaluations` walks with
-    random initial pushes.  Returns (nominal metrics dict, list of metrics dicts)."""
-    spec = self.cfg.runs[run]
-    nominal = rollout_mod.rollout(self.robot, params, target_speed=spec.target_speed,
-                                  duration=self.cfg.duration, ground=self.ground)
-    n = self.cfg.reevaluations
-    if n == 0:
-      return nominal, []
-    batch = np.tile(params[None], (n, 1))
-    m = rollout_mod.rollout_batch(self.robot, batch, target_speed=spec.target_speed,
-                                  duration=self.cfg.duration, key=jax.random.PRNGKey(seed),
-                                  ground=self.ground)
-    return nominal, [rollout_mod.metrics_dict(m, k) for k in range(n)]
+  def reevaluation_pushes(self, seed: int) -> np.ndarray:
+    """The initial pushes of the `reevaluations` noisy walks of a best solution: the ones
+    rollout.rollout_batch draws from PRNGKey(seed)."""
+    key = jax.random.PRNGKey(seed)
+    return np.asarray(self.robot.cfg.perturbation_speed
+                      * jax.random.normal(key, (self.cfg.reevaluations,), jnp.float32))
 
-  def select(self, s: OptState, run: int, seed: int):
-    """The result of a run: of its best-so-far sample and its CMA-ES mean, the one with the
-    higher mean fitness over the nominal walk and the re-evaluations.
+  def select(self, s: OptState, seeds) -> list[dict]:
+    """The result of every run: of its best-so-far sample and its CMA-ES mean, the one with
+    the higher mean fitness over a nominal walk and `reevaluations` walks with random
+    initial pushes (the thesis evaluates each best three times).
 
     With pushes in the search, the best-so-far sample can be one that got a lucky push; the
-    mean is where the search converged.  Returns (params, nominal, re-evaluations, which).
+    mean is where the search converged.  All runs' walks go through one batched call.
+    seeds: per run, the seed of its re-evaluation pushes.  Returns per run a dict: params
+    (20,), nominal (metrics dict), reevaluations (list of metrics dicts), selection
+    ({'chosen', 'scores'}) and candidates ({name: params}).
     """
-    options = {"best_so_far": self.best_params(s)[run], "cma_mean": self.mean_params(s)[run]}
-    scored = []
-    for name, x in options.items():
-      nominal, repeats = self.reevaluate(x, run, seed)
-      score = float(np.mean([nominal["fitness"]] + [r["fitness"] for r in repeats]))
-      scored.append((score, name, x, nominal, repeats))
-    score, name, x, nominal, repeats = max(scored, key=lambda t: t[0])
-    return x, nominal, repeats, {"chosen": name, "scores": {t[1]: t[0] for t in scored}}
+    options = {"best_so_far": self.best_params(s), "cma_mean": self.mean_params(s)}
+    n = self.cfg.reevaluations
+    rows, push, target = [], [], []
+    for r, spec in enumerate(self.cfg.runs):
+      shakes = self.reevaluation_pushes(seeds[r])
+      for name, x in options.items():
+        for k in range(1 + n):
+          rows.append(x[r])
+          push.append(0.0 if k == 0 else shakes[k - 1])
+          target.append(spec.target_speed)
+    m = self.evaluate(np.stack(rows), np.asarray(push), target)
+    out, i = [], 0
+    for r in range(self.n_runs):
+      scored = []
+      for name, x in options.items():
+        walks = [rollout_mod.metrics_dict(m, i + k) for k in range(1 + n)]
+        i += 1 + n
+        score = float(np.mean([w["fitness"] for w in walks]))
+        scored.append((score, name, x[r], walks[0], walks[1:]))
+      score, name, x, nominal, repeats = max(scored, key=lambda t: t[0])
+      out.append({"params": x, "nominal": nominal, "reevaluations": repeats,
+                  "selection": {"chosen": name, "scores": {t[1]: t[0] for t in scored}},
+                  "candidates": {t[1]: t[2] for t in scored}})
+    return out

@@ -1,0 +1,86 @@
+"""A batch of walks spread over every visible device (jax.sharding).
+
+One Mesh with a single axis, 'particles', over the devices; a batch function
+f(params (B, 20), ground, push (B,)) -> pytree with leading axis B (rollout._simulate_fn,
+rollout._record_fn) runs under shard_map, each device on its B / n walks, so no device waits
+for another inside the time loop (each one stops early once its own walks have ended).
+Batches are padded to a multiple of the device count with copies of their last walk and the
+padding is dropped from the result.  Everything else (the CMA-ES state, the fitness) stays
+replicated.  One device is a 1-device mesh: the same code path.
+
+Across hosts (jax.distributed.initialize before anything else, see the README), jax.devices()
+lists every host's devices and the mesh spans them all.
+"""
+
+from __future__ import annotations
+
+import os
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
+
+AXIS = "particles"
+DEVICES_ENV = "JAXWALK_DEVICES"   # default device count when none is asked for
+
+
+def device_count(devices: int | None = None) -> int:
+  """How many devices a run uses: `devices`, else $JAXWALK_DEVICES, else all visible."""
+  available = jax.device_count()
+  if devices is None:
+    text = os.environ.get(DEVICES_ENV, "").strip()
+    if not text:
+      return available
+    try:
+      devices = int(text)
+    except ValueError:
+      raise ValueError(f"{DEVICES_ENV}={text!r}: expected a device count") from None
+  if not 1 <= devices <= available:
+    raise ValueError(f"{devices} devices asked for, {available} visible "
+                     f"({jax.devices()[0].platform})")
+  return devices
+
+
+def make_mesh(devices: int | None = None) -> Mesh:
+  """A 1-axis mesh ('particles') over the first `devices` devices (default: see device_count)."""
+  n = device_count(devices)
+  return Mesh(np.asarray(jax.devices()[:n]), (AXIS,))
+
+
+def replicated(mesh: Mesh) -> NamedSharding:
+  return NamedSharding(mesh, P())
+
+
+def batch_sharding(mesh: Mesh) -> NamedSharding:
+  return NamedSharding(mesh, P(AXIS))
+
+
+def padded_size(batch: int, mesh: Mesh) -> int:
+  n = mesh.size
+  return -(-batch // n) * n
+
+
+def shard_batch(fn, mesh: Mesh):
+  """fn(params (B, 20), ground, push (B,)) -> pytree (B, ...), run over the mesh.
+
+  Traceable (call it inside jit).  The result has the same leading size B as the input.
+  """
+  sharded = jax.shard_map(fn, mesh=mesh, in_specs=(P(AXIS), P(), P(AXIS)), out_specs=P(AXIS),
+                          # mjx's internals carry no varying-axis annotations; every output
+                          # is per walk anyway (out_specs P(AXIS)), so the check adds nothing.
+                          check_vma=False)
+  on_mesh = batch_sharding(mesh)
+
+  def run(params, ground, push):
+    b = params.shape[0]
+    pad = padded_size(b, mesh) - b
+    if pad:
+      params = jnp.concatenate([params, jnp.broadcast_to(params[-1:], (pad,) + params.shape[1:])])
+      push = jnp.concatenate([push, jnp.broadcast_to(push[-1:], (pad,))])
+    params = jax.lax.with_sharding_constraint(params, on_mesh)
+    push = jax.lax.with_sharding_constraint(push, on_mesh)
+    out = sharded(params, ground, push)
+    return jax.tree_util.tree_map(lambda a: a[:b], out) if pad else out
+
+  return run
