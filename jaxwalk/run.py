@@ -8,6 +8,11 @@
 The loop checkpoints every `checkpoint_every` generations and after the last.  Resuming
 restores the latest checkpoint, drops log lines written after it, and continues with the
 same RNG keys, so on the same device the result is bit-identical to an uninterrupted run.
+A finished sweep may prune its checkpoints (prune_checkpoints); resuming it then raises
+RunFinished instead of starting again.
+
+Across several hosts (jax.distributed), every process runs the loop and takes part in the
+checkpoints; only process 0 writes config.json, log.jsonl and best.json.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import os
 import pathlib
 import platform
 import shlex
+import shutil
 import sys
 import time
 from importlib import metadata
@@ -48,12 +54,47 @@ def versions() -> dict:
   return out
 
 
-def device_description() -> str:
+def device_description(n_devices: int = 1) -> str:
+  """'cpu (2 cores, x86_64)', 'gpu NVIDIA H100 80GB HBM3' or, with several, '4 x gpu ...'."""
   d = jax.devices()[0]
   kind = getattr(d, "device_kind", d.platform)
   if d.platform == "cpu":
-    return f"cpu ({os.cpu_count()} cores, {platform.processor() or platform.machine()})"
-  return f"{d.platform} {kind}"
+    text = f"cpu ({os.cpu_count()} cores, {platform.processor() or platform.machine()})"
+  else:
+    text = f"{d.platform} {kind}"
+  if n_devices > 1:
+    text = f"{n_devices} x {text}"
+  if jax.process_count() > 1:
+    text += f" over {jax.process_count()} processes"
+  return text
+
+
+def is_writer() -> bool:
+  """Whether this process writes a run's files (process 0 of a multi-host run)."""
+  return jax.process_index() == 0
+
+
+class RunFinished(Exception):
+  """Resuming a run that finished and pruned its checkpoints: nothing left to continue."""
+
+  def __init__(self, run_dir: pathlib.Path, generation: int):
+    self.dir, self.generation = run_dir, generation
+    super().__init__(f"{run_dir} finished at generation {generation}")
+
+
+def has_checkpoint(run_dir: str | pathlib.Path) -> bool:
+  folder = pathlib.Path(run_dir) / "checkpoints"
+  return folder.is_dir() and any(p.name.isdigit() for p in folder.iterdir())
+
+
+def finished_generation(run_dir: str | pathlib.Path) -> int | None:
+  """The generation a finished run (one with best.json) stopped at, else None."""
+  try:
+    best = json.loads((pathlib.Path(run_dir) / "best.json").read_text())
+  except (OSError, json.JSONDecodeError):
+    return None
+  runs = best.get("runs", [best]) if isinstance(best, dict) else []
+  return int(runs[0]["generations"]) if runs and "generations" in runs[0] else None
 
 
 def config_to_json(cfg: OptimizerConfig) -> dict:
@@ -114,6 +155,8 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
     cfg = config_from_json(saved["config"])
   except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
     raise ConfigError(f"{run_dir}: not a readable run folder ({e})") from None
+  if not has_checkpoint(run_dir) and finished_generation(run_dir) is not None:
+    return finished_best(run_dir)
   robot = load_robot(cfg.robot)
   opt = Optimizer(robot, cfg)
   ckpt = Checkpoints(run_dir / "checkpoints")
@@ -135,12 +178,29 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
           for r, spec in enumerate(cfg.runs)]
 
 
+def finished_best(run_dir: str | pathlib.Path) -> list[dict]:
+  """The re-evaluated result of each run of a finished folder (its best.json), in the form
+  snapshot_best returns: 'params' the chosen parameters, 'cma_mean' the CMA-ES mean."""
+  best = json.loads((pathlib.Path(run_dir) / "best.json").read_text())
+  out = []
+  for entry in best.get("runs", [best]):
+    e = dict(entry)
+    e["generation"] = e.get("generations")
+    e["cma_mean"] = e.get("candidates", {}).get("cma_mean")
+    e["note"] = ("result of a finished run: 'params' is the re-evaluated choice between the "
+                 "best sample and the CMA-ES mean (see 'selection')")
+    out.append(e)
+  return out
+
+
 class Run:
   """A run folder: create or resume, then `loop()`."""
 
   def __init__(self, run_dir: str | pathlib.Path, cfg: OptimizerConfig | None = None, *,
-               resume: bool = False, command: str | None = None, checkpoint_every: int = 1):
+               resume: bool = False, command: str | None = None, checkpoint_every: int = 1,
+               devices: int | None = None):
     self.dir = pathlib.Path(run_dir)
+    self.writer = is_writer()
     self.config_path = self.dir / "config.json"
     self.log_path = self.dir / "log.jsonl"
     if checkpoint_every < 1:
@@ -160,6 +220,9 @@ class Run:
                           "resume it without them or start a new run")
       if cfg is not None:
         stored = dataclasses.replace(stored, generations=cfg.generations)
+      done = finished_generation(self.dir)
+      if done is not None and not has_checkpoint(self.dir):
+        raise RunFinished(self.dir, done)
       self.cfg = stored
       self.commands = saved.get("commands", [])
     else:
@@ -170,23 +233,31 @@ class Run:
                           "or choose another --out")
       self.cfg = cfg
       self.commands = []
+    self.robot = load_robot(self.cfg.robot)
+    try:
+      self.opt = Optimizer(self.robot, self.cfg, devices=devices)
+    except ValueError as e:
+      raise ConfigError(str(e)) from None
     self.commands.append({"command": command or shlex.join(sys.argv),
                           "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-                          "device": device_description()})
-    self.dir.mkdir(parents=True, exist_ok=True)
-    self._write_config()
-    self.robot = load_robot(self.cfg.robot)
-    self.opt = Optimizer(self.robot, self.cfg)
+                          "device": device_description(self.opt.n_devices)})
+    if self.writer:
+      self.dir.mkdir(parents=True, exist_ok=True)
+      self._write_config()
     self.ckpt = Checkpoints(self.dir / "checkpoints")
+    self._closed = False
     self.state = self.opt.init()
     latest = self.ckpt.latest()
     if resume and latest is not None:
       self.state, _ = self.ckpt.restore(latest, self.state, self.cfg.identity())
     elif not resume and latest is not None:
       raise ConfigError(f"{self.dir}/checkpoints already holds checkpoints")
-    _truncate_log(self.log_path, int(self.state.generation))
+    if self.writer:
+      _truncate_log(self.log_path, int(self.state.generation))
 
   def _write_config(self):
+    if not self.writer:
+      return
     body = {"config": config_to_json(self.cfg), "commands": self.commands, "versions": versions()}
     tmp = self.config_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(body, indent=1) + "\n")
@@ -222,25 +293,28 @@ class Run:
       rows = _stats_rows(gen, stats, wall, self.cfg)
       if gen % self.checkpoint_every == 0 or gen == self.cfg.generations:
         self.ckpt.save(gen, self.state, {"identity": self.cfg.identity(), "generation": gen})
-      with self.log_path.open("a") as f:
-        for row in rows:
-          f.write(json.dumps(row) + "\n")
+      if self.writer:
+        with self.log_path.open("a") as f:
+          for row in rows:
+            f.write(json.dumps(row) + "\n")
       done_here += 1
       if on_generation is not None:
         on_generation(rows)
     return True
 
-  def finish(self, command: str | None = None) -> list[dict]:
-    """Re-evaluate each run's best and write best.json.  Returns the per-run results."""
+  def finish(self) -> list[dict]:
+    """Re-evaluate each run's best (all runs in one batch, Optimizer.select) and write
+    best.json.  Returns the per-run results."""
+    picks = self.opt.select(self.state, [spec.seed + 1000 for spec in self.cfg.runs])
     results = []
-    for r, spec in enumerate(self.cfg.runs):
-      x, nominal, repeats, selection = self.opt.select(self.state, r, seed=spec.seed + 1000)
+    for r, (spec, pick) in enumerate(zip(self.cfg.runs, picks)):
       results.append({
           "robot": self.robot.name,
-          "params": params_mod.to_named(x),
-          "metrics": nominal,
-          "reevaluations": repeats,
-          "selection": selection,
+          "params": params_mod.to_named(pick["params"]),
+          "metrics": pick["nominal"],
+          "reevaluations": pick["reevaluations"],
+          "selection": pick["selection"],
+          "candidates": {k: params_mod.to_named(v) for k, v in pick["candidates"].items()},
           "target_speed": spec.target_speed,
           "seed": spec.seed,
           "generations": self.generation,
@@ -250,14 +324,36 @@ class Run:
           "run_dir": str(self.dir),
           "commands": self.commands,
           "versions": versions(),
-          "device": device_description(),
+          "device": device_description(self.opt.n_devices),
           "date": datetime.date.today().isoformat(),
       })
-    out = results[0] if len(results) == 1 else {"runs": results}
-    tmp = self.dir / "best.json.tmp"
-    tmp.write_text(json.dumps(out, indent=1) + "\n")
-    os.replace(tmp, self.dir / "best.json")
+    if self.writer:
+      out = results[0] if len(results) == 1 else {"runs": results}
+      tmp = self.dir / "best.json.tmp"
+      tmp.write_text(json.dumps(out, indent=1) + "\n")
+      os.replace(tmp, self.dir / "best.json")
     return results
 
+  def prune_checkpoints(self, keep_last: bool = False):
+    """Delete the checkpoints of a finished run (or all but the latest, to keep it
+    extendable with a larger budget).  Closes the checkpoint manager."""
+    self.close()
+    folder = self.dir / "checkpoints"
+    if not self.writer or not folder.is_dir():
+      return
+    latest = self.generation if keep_last else None
+    # Rename first: a kill mid-delete leaves no half-deleted checkpoint that looks whole.
+    trash = self.dir / "checkpoints.pruning"
+    if keep_last:
+      trash.mkdir(exist_ok=True)
+      for p in folder.iterdir():
+        if p.name != str(latest):
+          os.replace(p, trash / p.name)
+    else:
+      os.replace(folder, trash)
+    shutil.rmtree(trash, ignore_errors=True)
+
   def close(self):
-    self.ckpt.close()
+    if not self._closed:
+      self._closed = True
+      self.ckpt.close()
