@@ -1,53 +1,406 @@
-"""Speed sweeps (MODEL.md §12, thesis 5.4): one optimization per target speed, all in one
-batch (see optimizer.py), summarized as a table and a plot of achieved against target speed.
+"""Speed sweeps (MODEL.md §12, thesis section 5.4 and Fig. 5.26): independent CMA-ES instances
+at every (target speed, repeat), all in one batched rollout per generation (optimizer.py),
+then the statistics over the repeats of each target speed.
+
+A finished sweep folder, `sweeps/<robot>/<name>/`:
+
+    config.json, log.jsonl     the resolved configuration and commands; one line per
+                               generation and instance (run.py)
+    best.json                  every instance's re-evaluated result (run.py)
+    best/<speed>-s<seed>.json  one instance's result, a params file for rollout/report/demo,
+                               with its strides
+    summary.json, summary.csv  per target speed: repeats, how many reached the target, mean
+                               and SD over repeats of speed, stride length and period, CoT,
+                               on the robot's and the human scale
+    instances.csv              one row per instance
+    speed.png, cot.png, stride.png   the plots (Fig. 5.26 style)
+
+Its orbax checkpoints are pruned once it has finished (run.Run.prune_checkpoints).
+
+An instance *reached* its target when its nominal walk (the re-evaluated choice, no push)
+did not fall and its average speed after initiation is within the robot's v_margin of the
+target (MODEL §11).  Stride length and period come from one recorded, batched replay of
+every instance's nominal walk (analysis.py: right heel strike to right heel strike).  Human
+scale (MODEL §12, thesis Table 5.2): speed / sqrt(l), stride length / l, period / sqrt(l)
+with l = L_R / L_H (robot.ratios); the cost of transport is the same on both scales.
 """
 
 from __future__ import annotations
 
 import csv
+import json
+import math
+import os
 import pathlib
 
-COLUMNS = ("target_speed", "seed", "fitness", "stage", "average_speed", "cost_of_transport",
-           "distance", "fell")
+import numpy as np
+
+from jaxwalk import analysis as A
+
+# Fitness above which a walk is in the fourth stage (on target, scored by its cost of
+# transport): fitness.py gives 100 per completed stage, so 300 + the CoT score.
+ON_TARGET_FITNESS = 300.0
+SUMMARY_COLUMNS = (
+    "target_speed", "repeats", "reached", "fell",
+    "speed_mean", "speed_sd", "stride_length_mean", "stride_length_sd", "stride_length_n",
+    "stride_period_mean", "stride_period_sd", "stride_period_n", "cot_mean", "cot_sd", "cot_n",
+    "fitness_mean", "human_target_speed", "human_speed_mean", "human_speed_sd",
+    "human_stride_length_mean", "human_stride_length_sd", "human_stride_period_mean",
+    "human_stride_period_sd")
+INSTANCE_COLUMNS = ("target_speed", "seed", "reached", "fell", "fitness", "stage", "average_speed",
+                    "cost_of_transport", "distance", "stride_length", "stride_period",
+                    "n_strides", "chosen", "best_file")
 
 
-def write_summary(folder: str | pathlib.Path, results: list[dict]) -> pathlib.Path:
-  """sweep.csv with one row per run, and sweep.png (achieved speed and CoT per target)."""
-  folder = pathlib.Path(folder)
-  path = folder / "sweep.csv"
-  with path.open("w", newline="") as f:
+# --- names --------------------------------------------------------------------------------
+
+def speed_tag(target: float | None) -> str:
+  return "natural" if target is None else f"{target:g}"
+
+
+def instance_name(target: float | None, seed: int) -> str:
+  """'0.5-s3', 'natural-s0': the instance's best file is best/<name>.json."""
+  return f"{speed_tag(target)}-s{seed}"
+
+
+def default_name(speeds: list[float], *, natural: bool, repeats: int, seed: int) -> str:
+  """The sweep's folder name under sweeps/<robot>/, e.g. 'v0.5-0.9-r4' (step 0.1),
+  'v0.6-1.1-step0.25-r4', 'v0.5_0.7-r2', 'natural+v0.8-r4-s10'."""
+  if len(speeds) == 1:
+    name = f"v{speeds[0]:g}"
+  else:
+    steps = np.diff(speeds)
+    regular = len(speeds) > 2 and np.allclose(steps, steps[0], atol=1e-6) and steps[0] > 0
+    if regular and abs(steps[0] - 0.1) < 1e-6:
+      name = f"v{speeds[0]:g}-{speeds[-1]:g}"
+    elif regular:
+      name = f"v{speeds[0]:g}-{speeds[-1]:g}-step{steps[0]:.6g}"
+    else:
+      name = "v" + "_".join(f"{v:g}" for v in speeds)
+  name = ("natural+" if natural else "") + name + f"-r{repeats}"
+  return name + (f"-s{seed}" if seed else "")
+
+
+# --- progress -----------------------------------------------------------------------------
+
+def at_target(row: dict) -> bool | None:
+  """Whether an instance's best so far (a log row) walks at its target speed (stage 4);
+  None for a natural-speed instance."""
+  if row["target_speed"] is None:
+    return None
+  return row["best_so_far"] > ON_TARGET_FITNESS
+
+
+def generation_summary(rows: list[dict]) -> dict:
+  """One generation's log rows (one per instance) summarized over the instances."""
+  best = np.array([r["best_fitness"] for r in rows])
+  flags = [at_target(r) for r in rows]
+  with_target = [f for f in flags if f is not None]
+  return {"generation": rows[0]["generation"], "instances": len(rows),
+          "best": float(best.max()), "median": float(np.median(best)),
+          "best_so_far": max(r["best_so_far"] for r in rows),
+          "at_target": sum(with_target), "with_target": len(with_target),
+          "fallen": float(np.mean([r["fallen"] for r in rows])),
+          "wall_time": rows[0]["wall_time"]}
+
+
+# --- results --------------------------------------------------------------------------------
+
+def reached(metrics: dict, target: float | None, v_margin: float) -> bool | None:
+  """|achieved speed - target| < v_margin without falling; None without a target."""
+  if target is None:
+    return None
+  return bool(not metrics["fell"] and abs(metrics["average_speed"] - target) < v_margin)
+
+
+def replay_strides(opt, results: list[dict]) -> list[dict]:
+  """Stride length and period [m, s] of every result's nominal walk, from one recorded
+  batched replay over the optimizer's devices.  Per result: {'stride_length',
+  'stride_period' (means, None without a stride), 'n_strides'}."""
+  from jaxwalk import report
+  from jaxwalk.params import NAMES
+  from jaxwalk.rollout import trajectory_dict
+  robot = opt.robot
+  x = np.array([[r["params"][n] for n in NAMES] for r in results], np.float64)
+  metrics, infos = opt.record(x, [r["target_speed"] for r in results])
+  settings, scale, human = A.settings_for(robot), A.scale_for(robot), A.load_human()
+  out = []
+  for i in range(len(results)):
+    traj = A.cut(trajectory_dict(robot, infos, i), float(metrics.time_walked[i]))
+    kin = report.foot_kinematics(robot, traj["qpos"])
+    s = A.analyze(traj, kin, settings, scale, human)["summary"]
+    out.append({"stride_length": s["stride_length"]["mean"],
+                "stride_period": s["stride_period"]["mean"], "n_strides": s["n_strides"]})
+  return out
+
+
+def stat(values) -> dict:
+  """Mean, sample SD (None for fewer than two) and count of the finite values."""
+  x = np.asarray([v for v in values if v is not None], np.float64)
+  x = x[np.isfinite(x)]
+  if x.size == 0:
+    return {"mean": None, "sd": None, "n": 0}
+  return {"mean": float(x.mean()), "sd": float(x.std(ddof=1)) if x.size > 1 else None,
+          "n": int(x.size)}
+
+
+def _scaled(s: dict, factor: float) -> dict:
+  return {"mean": None if s["mean"] is None else s["mean"] * factor,
+          "sd": None if s["sd"] is None else s["sd"] * factor, "n": s["n"]}
+
+
+def summarize(robot, results: list[dict], strides: list[dict]) -> dict:
+  """summary.json's content: per target speed (in order, natural first) and per instance."""
+  ratios, v_margin = robot.ratios, robot.cfg.v_margin
+  instances = []
+  for res, st in zip(results, strides):
+    m = res["metrics"]
+    instances.append({
+        "target_speed": res["target_speed"], "seed": res["seed"],
+        "reached": reached(m, res["target_speed"], v_margin), "fell": m["fell"],
+        "fitness": m["fitness"], "stage": m["stage"], "average_speed": m["average_speed"],
+        "cost_of_transport": m["cost_of_transport"], "distance": m["distance"],
+        "stride_length": st["stride_length"], "stride_period": st["stride_period"],
+        "n_strides": st["n_strides"], "chosen": res["selection"]["chosen"],
+        "score": res["selection"]["scores"][res["selection"]["chosen"]],
+        "reevaluated_speeds": [r["average_speed"] for r in res["reevaluations"]],
+        "best_file": f"best/{instance_name(res['target_speed'], res['seed'])}.json"})
+  speeds = []
+  for target in dict.fromkeys(i["target_speed"] for i in instances):
+    group = [i for i in instances if i["target_speed"] == target]
+    row = {"target_speed": target, "repeats": len(group),
+           "seeds": [i["seed"] for i in group],
+           "reached": None if target is None else sum(bool(i["reached"]) for i in group),
+           "fell": sum(bool(i["fell"]) for i in group),
+           "speed": stat(i["average_speed"] for i in group),
+           "stride_length": stat(i["stride_length"] for i in group),
+           "stride_period": stat(i["stride_period"] for i in group),
+           "cost_of_transport": stat(i["cost_of_transport"] for i in group),
+           "fitness": stat(i["fitness"] for i in group)}
+    row["human_scale"] = {
+        "target_speed": None if target is None else target / ratios.speed,
+        "speed": _scaled(row["speed"], 1.0 / ratios.speed),
+        "stride_length": _scaled(row["stride_length"], 1.0 / ratios.length),
+        "stride_period": _scaled(row["stride_period"], 1.0 / ratios.time)}
+    speeds.append(row)
+  first = results[0]
+  return {"robot": robot.name, "v_margin": v_margin,
+          "generations": first["generations"], "popsize": first["popsize"],
+          "duration": first["duration"],
+          "scale": {"leg_length": robot.cfg.leg_length, "human_leg_length": robot.human.leg_length,
+                    "length": ratios.length, "time": ratios.time, "speed": ratios.speed},
+          "reached_definition": "nominal walk did not fall and |average speed - target| < v_margin",
+          "speeds": speeds, "instances": instances}
+
+
+def _fmt(x, digits=4) -> str:
+  if x is None:
+    return ""
+  if isinstance(x, str):
+    return x
+  if isinstance(x, bool):
+    return str(x).lower()
+  if isinstance(x, int):
+    return str(x)
+  return f"{x:.{digits}g}"
+
+
+def _summary_row(row: dict) -> list[str]:
+  hs = row["human_scale"]
+  values = [speed_tag(row["target_speed"]), row["repeats"], row["reached"], row["fell"],
+            row["speed"]["mean"], row["speed"]["sd"],
+            row["stride_length"]["mean"], row["stride_length"]["sd"], row["stride_length"]["n"],
+            row["stride_period"]["mean"], row["stride_period"]["sd"], row["stride_period"]["n"],
+            row["cost_of_transport"]["mean"], row["cost_of_transport"]["sd"],
+            row["cost_of_transport"]["n"], row["fitness"]["mean"], hs["target_speed"],
+            hs["speed"]["mean"], hs["speed"]["sd"], hs["stride_length"]["mean"],
+            hs["stride_length"]["sd"], hs["stride_period"]["mean"], hs["stride_period"]["sd"]]
+  return [v if isinstance(v, str) else _fmt(v) for v in values]
+
+
+def _write_csv(path: pathlib.Path, header, rows):
+  tmp = path.with_suffix(".tmp")
+  with tmp.open("w", newline="") as f:
     w = csv.writer(f)
-    w.writerow(COLUMNS)
-    for res in results:
-      m = res["metrics"]
-      w.writerow(["natural" if res["target_speed"] is None else res["target_speed"], res["seed"], f"{m['fitness']:.3f}", m["stage"],
-                  f"{m['average_speed']:.4f}",
-                  "" if m["cost_of_transport"] is None else f"{m['cost_of_transport']:.3f}",
-                  f"{m['distance']:.3f}", m["fell"]])
-  _plot(folder / "sweep.png", results)
-  return path
+    w.writerow(header)
+    w.writerows(rows)
+  os.replace(tmp, path)
 
 
-def _plot(path: pathlib.Path, results: list[dict]):
+def _finite(x):
+  """A JSON-ready copy with nan and inf as None (strict JSON)."""
+  if isinstance(x, dict):
+    return {k: _finite(v) for k, v in x.items()}
+  if isinstance(x, (list, tuple)):
+    return [_finite(v) for v in x]
+  if isinstance(x, float) and not math.isfinite(x):
+    return None
+  return x
+
+
+def _write_json(path: pathlib.Path, data):
+  tmp = path.with_suffix(".tmp")
+  tmp.write_text(json.dumps(_finite(data), indent=1, allow_nan=False) + "\n")
+  os.replace(tmp, path)
+
+
+def write_sweep(folder: str | pathlib.Path, opt, results: list[dict], write: bool = True) -> pathlib.Path:
+  """Everything a finished sweep writes next to best.json: best/<instance>.json,
+  summary.json, summary.csv, instances.csv and the plots.  Returns summary.json's path.
+
+  Every process of a multi-host run calls this (the replay is one collective call); only
+  the one with write=True writes."""
+  folder = pathlib.Path(folder)
+  strides = replay_strides(opt, results)
+  data = summarize(opt.robot, results, strides)
+  if not write:
+    return folder / "summary.json"
+  (folder / "best").mkdir(exist_ok=True)
+  for res, st, inst in zip(results, strides, data["instances"]):
+    _write_json(folder / inst["best_file"], dict(res, strides=st, reached=inst["reached"]))
+  _write_json(folder / "summary.json", data)
+  _write_csv(folder / "summary.csv", SUMMARY_COLUMNS, [_summary_row(r) for r in data["speeds"]])
+  _write_csv(folder / "instances.csv", INSTANCE_COLUMNS,
+             [[speed_tag(i["target_speed"])] + [_fmt(i[c]) for c in INSTANCE_COLUMNS[1:-1]]
+              + [i["best_file"]] for i in data["instances"]])
+  plot_summary(folder, data)
+  return folder / "summary.json"
+
+
+# --- plots ----------------------------------------------------------------------------------
+
+def _plt():
   import matplotlib
   matplotlib.use("Agg")
   import matplotlib.pyplot as plt
-  rows = [r for r in results if r["target_speed"] is not None]
-  if not rows:
-    return
-  fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.5))
-  t = [r["target_speed"] for r in rows]
-  v = [r["metrics"]["average_speed"] for r in rows]
-  c = [r["metrics"]["cost_of_transport"] or float("nan") for r in rows]
-  a.plot(t, v, "o")
-  lo, hi = min(t), max(t)
-  a.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="target")
-  a.set_xlabel("target speed [m/s]")
-  a.set_ylabel("achieved speed [m/s]")
-  a.legend()
-  b.plot(t, c, "o")
-  b.set_xlabel("target speed [m/s]")
-  b.set_ylabel("cost of transport [J/(m kg)]")
+  return plt
+
+
+def _panel(ax, data: dict, key: str, factor: float, *, ylabel: str, human_ref=None):
+  """Each repeat (filled: reached its target, open: not) and mean +- SD over the repeats
+  against the target speed; natural-speed instances at their achieved speed (stars)."""
+  rows = [r for r in data["speeds"] if r["target_speed"] is not None]
+  reached = {(i["target_speed"], i["seed"]): i["reached"] for i in data["instances"]}
+  for r in rows:
+    t = r["target_speed"] * factor["speed"]
+    for i in data["instances"]:
+      if i["target_speed"] != r["target_speed"] or i[key] is None:
+        continue
+      ok = reached[(i["target_speed"], i["seed"])]
+      ax.plot(t, i[key] * factor[key], "o", ms=4, color="tab:blue", alpha=0.5,
+              mfc="tab:blue" if ok else "none")
+  t = [r["target_speed"] * factor["speed"] for r in rows]
+  stat_key = {"average_speed": "speed"}.get(key, key)     # instance key -> per-speed stat
+  mean = [np.nan if r[stat_key]["mean"] is None else r[stat_key]["mean"] * factor[key] for r in rows]
+  sd = [0.0 if r[stat_key]["sd"] is None else r[stat_key]["sd"] * factor[key] for r in rows]
+  if rows:
+    ax.errorbar(t, mean, yerr=sd, fmt="s-", color="tab:blue", ms=5, capsize=3,
+                label="mean ± SD over repeats")
+  for i in data["instances"]:
+    if i["target_speed"] is None and i[key] is not None:
+      ax.plot(i["average_speed"] * factor["speed"], i[key] * factor[key], "*", ms=9,
+              color="tab:orange", label="natural speed")
+  if human_ref is not None:
+    ax.errorbar([human_ref[0]], [human_ref[1]], yerr=[human_ref[2]], fmt="D", color="0.4",
+                capsize=3, label="human (Bovi 2011)")
+  ax.set_ylabel(ylabel)
+  handles, labels = ax.get_legend_handles_labels()
+  keep = dict(zip(labels, handles))
+  if keep:
+    ax.legend(keep.values(), keep.keys(), fontsize=7, loc="best")
+
+
+def plot_summary(folder: str | pathlib.Path, data: dict) -> list[pathlib.Path]:
+  """speed.png (achieved against target speed, robot and human scale), cot.png and
+  stride.png (stride length and period against target speed, both scales)."""
+  plt = _plt()
+  folder = pathlib.Path(folder)
+  sc = data["scale"]
+  robot_f = {"speed": 1.0, "average_speed": 1.0, "stride_length": 1.0, "stride_period": 1.0,
+             "cost_of_transport": 1.0}
+  human_f = {"speed": 1.0 / sc["speed"], "average_speed": 1.0 / sc["speed"],
+             "stride_length": 1.0 / sc["length"], "stride_period": 1.0 / sc["time"],
+             "cost_of_transport": 1.0}
+  targets = [r["target_speed"] for r in data["speeds"] if r["target_speed"] is not None]
+  name = data["robot"]
+  hum = A.HUMAN_GAIT
+  paths = []
+
+  fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+  for ax, f, scale in ((axes[0], robot_f, "robot scale"), (axes[1], human_f, "human scale")):
+    _panel(ax, data, "average_speed", f, ylabel="achieved speed [m/s]")
+    if targets:
+      lo, hi = min(targets) * f["speed"], max(targets) * f["speed"]
+      m = data["v_margin"] * f["speed"]
+      ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="target")
+      ax.fill_between([lo, hi], [lo - m, hi - m], [lo + m, hi + m], color="0.85", lw=0,
+                      label=f"target ± v_margin ({data['v_margin']:g} m/s robot)")
+      ax.legend(fontsize=7, loc="best")
+    ax.set_xlabel("target speed [m/s]")
+    ax.set_title(f"{name}: {scale}")
+  paths.append(_save(fig, folder / "speed.png"))
+
+  fig, ax = plt.subplots(figsize=(5.5, 4))
+  _panel(ax, data, "cost_of_transport", robot_f, ylabel="cost of transport [J/(m kg)]")
+  ax.set_xlabel("target speed [m/s]")
+  ax.set_title(f"{name}: metabolic cost of transport (same on both scales)")
+  paths.append(_save(fig, folder / "cot.png"))
+
+  fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex="col")
+  for col, (f, scale) in enumerate(((robot_f, "robot scale"), (human_f, "human scale"))):
+    human = col == 1
+    _panel(axes[0, col], data, "stride_length", f, ylabel="stride length [m]",
+           human_ref=(hum["speed"], hum["stride_length"]["mean"], hum["stride_length"]["sd"])
+           if human else None)
+    _panel(axes[1, col], data, "stride_period", f, ylabel="stride period [s]",
+           human_ref=(hum["speed"], hum["stride_period"]["mean"], hum["stride_period"]["sd"])
+           if human else None)
+    axes[0, col].set_title(f"{name}: {scale}")
+    axes[1, col].set_xlabel("target speed [m/s]" + (" (human: natural speed)" if human else ""))
+  paths.append(_save(fig, folder / "stride.png"))
+  return paths
+
+
+def _save(fig, path: pathlib.Path) -> pathlib.Path:
   fig.tight_layout()
-  fig.savefig(path, dpi=120)
-  plt.close(fig)
+  fig.savefig(path, dpi=110)
+  _plt().close(fig)
+  return path
+
+
+# --- reading a sweep back -------------------------------------------------------------------
+
+def is_sweep(folder: str | pathlib.Path) -> bool:
+  """A folder of several instances (a finished sweep or one with a multi-run best.json)."""
+  folder = pathlib.Path(folder)
+  if (folder / "summary.json").is_file():
+    return True
+  try:
+    return "runs" in json.loads((folder / "best.json").read_text())
+  except (OSError, json.JSONDecodeError, TypeError):
+    return False
+
+
+def representatives(folder: str | pathlib.Path) -> list[tuple[str, dict]]:
+  """One result per target speed of a finished sweep, for a comparison: the repeat that
+  reached its target with the highest re-evaluated score (else the highest score).
+  Returns (label, best-file dict) in the sweep's order."""
+  folder = pathlib.Path(folder)
+  best = json.loads((folder / "best.json").read_text())
+  runs = best.get("runs", [best])
+  summary = folder / "summary.json"
+  flags = {}
+  if summary.is_file():
+    for i in json.loads(summary.read_text())["instances"]:
+      flags[(i["target_speed"], i["seed"])] = bool(i["reached"])
+  out = []
+  for target in dict.fromkeys(r["target_speed"] for r in runs):
+    group = [r for r in runs if r["target_speed"] == target]
+
+    def rank(r):
+      score = r["selection"]["scores"][r["selection"]["chosen"]] if "selection" in r else r["metrics"]["fitness"]
+      return (flags.get((r["target_speed"], r["seed"]), False), score)
+    pick = max(group, key=rank)
+    label = f"{pick['robot']} {'natural' if target is None else f'v={target:g}'} (s{pick['seed']})"
+    out.append((label, pick))
+  return out
