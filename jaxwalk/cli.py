@@ -1,29 +1,119 @@
-"""Command line: `jaxwalk rollout | optimize | sweep | report | demo`.
+"""Command line: `jaxwalk rollout | optimize | sweep | report | demo | best`.
 
 Bad input (an unknown robot, a broken robot.toml, parameters of the wrong length or outside
-their bounds, a params file that is not JSON, a reversed speed range) ends with one line on
-stderr and exit code 2, never a traceback.
+their bounds, a params file that is not JSON, a reversed speed range, a number out of its
+range or not finite, an option value that does not parse) ends with one line `error: ...` on
+stderr and exit code 2, never a traceback, and before anything is written.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import os
 import pathlib
 import shlex
 import sys
 from typing import Optional
 
 import typer
+from typer.core import TyperGroup
 
 from jaxwalk.config import ConfigError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+MAX_DURATION = 3600.0     # [s] simulated per walk
+MAX_SPEED = 5.0           # [m/s] target speeds are in (0, MAX_SPEED)
+MAX_SEED = 2**31 - 1
+SUMMARY_FROM = 5          # instances from which the progress prints one line per generation
+
+
+class _OneLineErrors(TyperGroup):
+  """Usage errors (an option value that does not parse, an unknown option) as one line
+  `error: ...` with exit code 2, like every other bad input; help and exits as usual."""
+
+  def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+    if not standalone_mode:
+      return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+    from typer._click.exceptions import NoArgsIsHelpError, UsageError   # typer's own click
+    try:
+      code = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+    except NoArgsIsHelpError as e:     # the help is already printed
+      sys.exit(e.exit_code)
+    except UsageError as e:
+      where = f" (see '{e.ctx.command_path} --help')" if e.ctx is not None else ""
+      typer.echo(f"error: {' '.join(e.format_message().split())}{where}", err=True)
+      sys.exit(2)
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+app = typer.Typer(cls=_OneLineErrors, add_completion=False, no_args_is_help=True,
+                  pretty_exceptions_enable=False,
                   help="Muscle-reflex walking controllers for humanoid robots, optimized in MJX.")
 
 
 def _fail(message: str):
   typer.echo(f"error: {message}", err=True)
   raise typer.Exit(code=2)
+
+
+# --- numeric options ----------------------------------------------------------------------
+
+def _interval(lo, hi, lo_open, hi_open) -> str:
+  return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def check_number(option: str, value, lo, hi, *, lo_open=False, hi_open=False, unit="",
+                 what="") -> None:
+  """ConfigError unless value is None or a finite number in the interval (lo, hi bounds,
+  open or closed); `what` says what the option is, e.g. 'a walking speed'."""
+  if value is None:
+    return
+  if isinstance(value, float) and not math.isfinite(value):
+    raise ConfigError(f"{option} {value}: must be a finite number")
+  below = value <= lo if lo_open else value < lo
+  above = value >= hi if hi_open else value > hi
+  if below or above:
+    raise ConfigError(f"{option} {value:g} is outside {_interval(lo, hi, lo_open, hi_open)}"
+                      + (f" {unit}" if unit else "") + (f": {what}" if what else ""))
+
+
+def check_speed(option: str, value) -> None:
+  check_number(option, value, 0.0, MAX_SPEED, lo_open=True, hi_open=True, unit="m/s",
+               what="not a walking speed")
+
+
+def check_seed(option: str, value) -> None:
+  check_number(option, value, 0, MAX_SEED, what="a random seed")
+
+
+def check_duration(duration: float, r) -> None:
+  """A walk must outlast the initiation phase, or there is no walking to score; and stay
+  within MAX_DURATION simulated seconds."""
+  if not math.isfinite(duration):
+    raise ConfigError(f"--duration {duration}: must be a finite number of seconds")
+  if duration <= r.init.duration:
+    raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+  if duration > MAX_DURATION:
+    raise ConfigError(f"--duration {duration:g} is over the {MAX_DURATION:g} s limit of one walk")
+
+
+def check_run_options(*, popsize=None, generations=None, sigma=None, seed=None, repeats=None,
+                      reevaluations=None, checkpoint_every=None, stop_after=None,
+                      time_budget=None, devices=None) -> None:
+  """The numeric options of optimize and sweep (None: not given)."""
+  check_number("--popsize", popsize, 4, 100_000, what="particles per run; CMA-ES needs at least 4")
+  check_number("--generations", generations, 1, 1_000_000)
+  check_number("--sigma", sigma, 0.0, 1.0, lo_open=True, what="the search box is [0, 1]")
+  check_seed("--seed", seed)
+  check_number("--repeats", repeats, 1, 1000, what="independent runs per target speed")
+  check_number("--reevaluations", reevaluations, 0, 100, what="noisy re-runs of each best")
+  check_number("--checkpoint-every", checkpoint_every, 1, 1_000_000, unit="generations")
+  check_number("--stop-after", stop_after, 1, 1_000_000, unit="generations")
+  check_number("--time-budget", time_budget, 0.0, 1e7, lo_open=True, unit="s")
+  if devices is not None:
+    import jax
+    check_number("--devices", devices, 1, jax.device_count(),
+                 what=f"{jax.device_count()} {jax.devices()[0].platform} device(s) visible")
 
 
 def _command() -> str:
@@ -35,7 +125,7 @@ def parse_speeds(text: str) -> list[float]:
   try:
     if ":" in text:
       parts = [float(p) for p in text.split(":")]
-      if len(parts) not in (2, 3):
+      if len(parts) not in (2, 3) or not all(math.isfinite(p) for p in parts):
         raise ValueError
       lo, hi = parts[0], parts[1]
       step = parts[2] if len(parts) == 3 else 0.1
@@ -44,6 +134,8 @@ def parse_speeds(text: str) -> list[float]:
       if hi < lo:
         raise ConfigError(f"speed range {text!r} runs backwards; write it low:high, e.g. {hi:g}:{lo:g}")
       n = int(round((hi - lo) / step))
+      if n > 1000:
+        raise ConfigError(f"speed range {text!r} has {n + 1} speeds; at most 1001")
       if abs(lo + n * step - hi) > 1e-6:
         raise ConfigError(f"speed range {text!r}: {hi:g} is not reached in steps of {step:g} from {lo:g}")
       speeds = [round(lo + k * step, 6) for k in range(n + 1)]
@@ -55,9 +147,12 @@ def parse_speeds(text: str) -> list[float]:
     raise ConfigError(f"speed range {text!r}: expected LOW:HIGH[:STEP] or a comma list of m/s") from None
   if not speeds:
     raise ConfigError(f"speed range {text!r} is empty")
-  bad = [v for v in speeds if not 0.0 < v < 5.0]
+  bad = [v for v in speeds if not (math.isfinite(v) and 0.0 < v < MAX_SPEED)]
   if bad:
-    raise ConfigError(f"speed range {text!r}: {bad[0]:g} m/s is not a walking speed (0 < v < 5)")
+    raise ConfigError(f"speed range {text!r}: {bad[0]:g} m/s is not a walking speed "
+                      f"(0 < v < {MAX_SPEED:g})")
+  if len(set(speeds)) != len(speeds):
+    raise ConfigError(f"speed range {text!r} names a speed twice")
   return speeds
 
 
@@ -70,11 +165,13 @@ def rollout(robot: str = typer.Option("coman", help="robot name under robots/ or
             json_out: bool = typer.Option(False, "--json", help="print the metrics as one JSON object")):
   """Simulate one walk and print its metrics."""
   try:
+    check_speed("--speed", speed)
+    check_seed("--seed", seed)
     from jaxwalk.params import load_params_file
     from jaxwalk.robot import load_robot
     r = load_robot(robot)
     x = load_params_file(params, r.space)
-    _check_duration(duration, r)
+    check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   import jax
@@ -89,8 +186,9 @@ def rollout(robot: str = typer.Option("coman", help="robot name under robots/ or
 
 
 class _Progress:
-  """One line per generation and run (best, mean, stage, speed, CoT, wall time), under a live
-  bar over the generations when stderr is a terminal."""
+  """Per generation, one line per instance (best, mean, stage, speed, CoT, wall time), or,
+  from SUMMARY_FROM instances on, one line over all of them (best and median fitness, how
+  many are at their target, fallen share); under a live bar when stderr is a terminal."""
 
   def __init__(self, cfg, total: int, start: int):
     from rich.console import Console
@@ -115,43 +213,76 @@ class _Progress:
     self.console.print(text)
 
   def __call__(self, rows):
-    for row in rows:
-      tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
-      tag = f"{tag}/s{row['seed']}" if len(self.cfg.runs) > 1 else tag
+    from jaxwalk.sweep import generation_summary
+    if not rows:
+      return
+    s = generation_summary(rows)
+    target = f"at target {s['at_target']}/{s['with_target']}" if s["with_target"] else "no targets"
+    if len(rows) >= SUMMARY_FROM:
       self.console.print(
-          f"gen {row['generation']:>4}/{self.total} {tag:>12}  best {row['best_fitness']:7.2f} "
-          f"mean {row['mean_fitness']:7.2f}  stage {row['best_stage']}  "
-          f"v {row['best_speed']:5.2f} m/s  CoT {row['best_cost_of_transport']:6.2f}  "
-          f"fell {100 * row['fallen']:3.0f}%  so far {row['best_so_far']:7.2f}  "
-          f"{row['wall_time']:6.1f} s")
-    if self.bar is not None and rows:
-      best = max(r["best_so_far"] for r in rows)
-      self.bar.update(self.task, completed=rows[0]["generation"],
-                      description=f"best so far {best:7.2f}, last generation {rows[0]['wall_time']:.1f} s")
+          f"gen {s['generation']:>4}/{self.total} {s['instances']} instances  best {s['best']:7.2f} "
+          f"median {s['median']:7.2f}  {target}  fell {100 * s['fallen']:3.0f}%  "
+          f"so far {s['best_so_far']:7.2f}  {s['wall_time']:6.1f} s")
+    else:
+      for row in rows:
+        tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
+        tag = f"{tag}/s{row['seed']}" if len(self.cfg.runs) > 1 else tag
+        self.console.print(
+            f"gen {row['generation']:>4}/{self.total} {tag:>12}  best {row['best_fitness']:7.2f} "
+            f"mean {row['mean_fitness']:7.2f}  stage {row['best_stage']}  "
+            f"v {row['best_speed']:5.2f} m/s  CoT {row['best_cost_of_transport']:6.2f}  "
+            f"fell {100 * row['fallen']:3.0f}%  so far {row['best_so_far']:7.2f}  "
+            f"{row['wall_time']:6.1f} s")
+    if self.bar is not None:
+      self.bar.update(self.task, completed=s["generation"],
+                      description=f"best so far {s['best_so_far']:7.2f}, {target}, "
+                                  f"last generation {s['wall_time']:.1f} s")
 
 
-def _run_optimizer(run, stop_after, time_budget, header: str):
+def _run_optimizer(run, stop_after, time_budget, header: str, *, sweep: bool, keep_checkpoint: bool):
   with _Progress(run.cfg, run.cfg.generations, run.generation) as progress:
     progress.print(header)
     finished = run.loop(on_generation=progress, stop_after=stop_after, time_budget=time_budget)
     if not finished:
       progress.print(f"stopped after generation {run.generation}; continue with --resume {run.dir}")
       return None
-    progress.print("re-evaluating the best of each run ...")
+    progress.print(f"re-evaluating the best of {'each instance' if len(run.cfg.runs) > 1 else 'the run'} ...")
     results = run.finish()
-    for res in results:
-      m = res["metrics"]
-      progress.print(f"best ({'natural' if res['target_speed'] is None else res['target_speed']}): "
-                     f"fitness {m['fitness']:.2f}, stage {m['stage']}, distance {m['distance']:.2f} m, "
-                     f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}")
+    if len(results) <= SUMMARY_FROM:
+      for res in results:
+        m = res["metrics"]
+        progress.print(f"best ({'natural' if res['target_speed'] is None else res['target_speed']}"
+                       f"{'' if len(results) == 1 else ', s' + str(res['seed'])}): "
+                       f"fitness {m['fitness']:.2f}, stage {m['stage']}, distance {m['distance']:.2f} m, "
+                       f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}")
     progress.print(f"wrote {run.dir / 'best.json'}")
+    if sweep:
+      from jaxwalk.sweep import write_sweep
+      progress.print("replaying every instance's best (one recorded batch) for its strides ...")
+      path = write_sweep(run.dir, run.opt, results, write=run.writer)
+      if run.writer:
+        for line in _summary_lines(json.loads(path.read_text())):
+          progress.print(line)
+        progress.print(f"wrote {path}, {path.with_suffix('.csv').name}, speed.png, cot.png, "
+                       f"stride.png and best/ in {run.dir}")
+      run.prune_checkpoints(keep_last=keep_checkpoint)
+      progress.print("kept the final checkpoint (--keep-checkpoint)" if keep_checkpoint
+                     else "removed the checkpoints (the sweep is finished)")
   return results
 
 
-def _check_duration(duration: float, r) -> None:
-  """A walk must outlast the initiation phase, or there is no walking to score."""
-  if duration <= r.init.duration:
-    raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
+def _summary_lines(data: dict) -> list[str]:
+  """The per-speed table of a sweep summary, for the terminal."""
+  fmt = lambda s, d=3: "-" if s["mean"] is None else (
+      f"{s['mean']:.{d}f}" + ("" if s["sd"] is None else f" +- {s['sd']:.{d}f}"))
+  lines = [f"{'target':>8} {'reached':>8}  {'speed [m/s]':>16}  {'stride [m]':>16}  "
+           f"{'period [s]':>16}  {'CoT [J/(m kg)]':>16}"]
+  for row in data["speeds"]:
+    t = "natural" if row["target_speed"] is None else f"{row['target_speed']:g}"
+    reached = "-" if row["reached"] is None else f"{row['reached']}/{row['repeats']}"
+    lines.append(f"{t:>8} {reached:>8}  {fmt(row['speed']):>16}  {fmt(row['stride_length']):>16}  "
+                 f"{fmt(row['stride_period']):>16}  {fmt(row['cost_of_transport'], 2):>16}")
+  return lines
 
 
 def _init_vector(init: str, r) -> tuple:
@@ -159,11 +290,12 @@ def _init_vector(init: str, r) -> tuple:
   return tuple(float(v) for v in load_params_file(init, r.space))
 
 
-def _resume(run_dir, given: dict, generations, checkpoint_every):
+def _resume(run_dir, given: dict, generations, checkpoint_every, devices):
   """Re-open a run folder; options given on the command line must match its config."""
   import dataclasses
   from jaxwalk.run import Run
-  run = Run(run_dir, None, resume=True, command=_command(), checkpoint_every=checkpoint_every)
+  run = Run(run_dir, None, resume=True, command=_command(), checkpoint_every=checkpoint_every,
+            devices=devices)
   stored = dataclasses.asdict(run.cfg)
   clash = [k for k, v in given.items() if v is not None and stored.get(k) != v]
   if clash:
@@ -177,34 +309,43 @@ def _resume(run_dir, given: dict, generations, checkpoint_every):
   return run
 
 
-def _new_config(robot, targets, *, seed, repeats, popsize, generations, duration, sigma, init,
+def _robot_reference(r) -> str:
+  """How a run's config names its robot: the name of a robot under robots/ (so the run
+  resumes from any clone), else the folder's absolute path."""
+  from jaxwalk.config import ROBOTS_DIR
+  folder = r.cfg.folder
+  return folder.name if (ROBOTS_DIR / folder.name).resolve() == folder.resolve() else str(folder)
+
+
+def _new_config(r, targets, *, seed, repeats, popsize, generations, duration, sigma, init,
                 reevaluations):
+  """The resolved configuration of a new run: instance k of the len(targets) x repeats
+  (target-major) gets seed `seed + k`, so every instance has its own random stream."""
   from jaxwalk.optimizer import OptimizerConfig, RunSpec
-  from jaxwalk.robot import load_robot
-  r = load_robot(robot)
-  _check_duration(duration, r)
+  check_duration(duration, r)
   for v in targets:
-    if v is not None and not 0.0 < v < 5.0:
-      raise ConfigError(f"--speed {v:g} is not a walking speed (0 < v < 5 m/s)")
-  if not 0.0 < sigma <= 1.0:
-    raise ConfigError(f"--sigma {sigma:g} must be in (0, 1] (the search box is [0, 1])")
-  runs = tuple(RunSpec(v, seed + k) for v in targets for k in range(repeats))
-  return r, OptimizerConfig(robot=str(r.cfg.folder), runs=runs, popsize=popsize,
-                            generations=generations, duration=duration, sigma=sigma, init=init,
-                            init_params=_init_vector(init, r), reevaluations=reevaluations)
+    check_speed("--speed", v)
+  runs = tuple(RunSpec(v, seed + k) for k, v in enumerate(v for v in targets for _ in range(repeats)))
+  if runs[-1].seed > MAX_SEED:
+    raise ConfigError(f"--seed {seed}: the last instance's seed {runs[-1].seed} is over {MAX_SEED}")
+  return OptimizerConfig(robot=_robot_reference(r), runs=runs, popsize=popsize,
+                         generations=generations, duration=duration, sigma=sigma, init=init,
+                         init_params=_init_vector(init, r), reevaluations=reevaluations)
 
 
 _RUN_OPTIONS = dict(
-    popsize=typer.Option(None, min=4, help="particles per run [100]"),
-    generations=typer.Option(None, min=1, help="generation budget [200]; on --resume, a new budget"),
+    popsize=typer.Option(None, help="particles per run [100]"),
+    generations=typer.Option(None, help="generation budget [200]; on --resume, a new budget"),
     duration=typer.Option(None, help="simulated seconds per rollout [60]"),
     seed=typer.Option(None, help="random seed [0]"),
     sigma=typer.Option(None, help="initial CMA-ES step in the unit box [0.2]"),
     init=typer.Option(None, help="start of the search: gh10, mid or a params JSON [gh10]"),
-    checkpoint_every=typer.Option(1, min=1, help="generations between checkpoints"),
-    reevaluations=typer.Option(3, min=0, help="noisy re-runs of each best at the end"),
+    checkpoint_every=typer.Option(1, help="generations between checkpoints"),
+    reevaluations=typer.Option(3, help="noisy re-runs of each best at the end"),
     stop_after=typer.Option(None, help="stop (resumably) after this many generations"),
     time_budget=typer.Option(None, help="stop (resumably) before this many seconds pass"),
+    devices=typer.Option(None, help="spread each generation's batch over this many of the "
+                                    "visible devices [all, or $JAXWALK_DEVICES]"),
 )
 
 
@@ -222,71 +363,106 @@ def optimize(robot: str = typer.Option("coman", help="robot name under robots/ o
              checkpoint_every: int = _RUN_OPTIONS["checkpoint_every"],
              reevaluations: int = _RUN_OPTIONS["reevaluations"],
              stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
-             time_budget: Optional[float] = _RUN_OPTIONS["time_budget"]):
+             time_budget: Optional[float] = _RUN_OPTIONS["time_budget"],
+             devices: Optional[int] = _RUN_OPTIONS["devices"]):
   """CMA-ES over the 20 open parameters, checkpointed every generation."""
-  tag = "natural" if speed is None else f"v{speed:g}"
+  def targets(name):
+    check_speed("--speed", speed)
+    tag = "natural" if speed is None else f"v{speed:g}"
+    return [speed], out or pathlib.Path("runs") / f"{name}-{tag}-s{0 if seed is None else seed}"
   _optimizer_command(
-      lambda name: ([speed], out or pathlib.Path("runs") / f"{name}-{tag}-s{0 if seed is None else seed}"),
-      robot=robot, repeats=1, popsize=popsize, generations=generations, duration=duration,
+      targets, robot=robot, repeats=1, popsize=popsize, generations=generations, duration=duration,
       seed=seed, sigma=sigma, init=init, resume=resume, checkpoint_every=checkpoint_every,
-      reevaluations=reevaluations, stop_after=stop_after, time_budget=time_budget)
+      reevaluations=reevaluations, stop_after=stop_after, time_budget=time_budget,
+      devices=devices, sweep=False, keep_checkpoint=True)
 
 
 @app.command()
 def sweep(robot: str = typer.Option("coman", help="robot name under robots/ or a robot folder"),
           speeds: str = typer.Option("0.5:0.9", help="LOW:HIGH[:STEP] (step 0.1) or a comma list [m/s]"),
           natural: bool = typer.Option(False, help="also optimize at natural speed (no target)"),
-          repeats: int = typer.Option(1, min=1, help="independent runs per speed (the thesis ran 4)"),
+          repeats: int = typer.Option(4, help="independent runs per speed (the thesis ran 4)"),
           popsize: Optional[int] = _RUN_OPTIONS["popsize"],
           generations: Optional[int] = _RUN_OPTIONS["generations"],
           duration: Optional[float] = _RUN_OPTIONS["duration"],
           seed: Optional[int] = _RUN_OPTIONS["seed"],
           sigma: Optional[float] = _RUN_OPTIONS["sigma"],
           init: Optional[str] = _RUN_OPTIONS["init"],
-          out: Optional[pathlib.Path] = typer.Option(None, help="sweep folder (default sweeps/ROBOT-LOW-HIGH)"),
+          out: Optional[pathlib.Path] = typer.Option(
+              None, help="sweep folder (default sweeps/ROBOT/vLOW-HIGH-rREPEATS)"),
           resume: Optional[pathlib.Path] = typer.Option(None, help="continue the sweep in this folder"),
           checkpoint_every: int = _RUN_OPTIONS["checkpoint_every"],
           reevaluations: int = _RUN_OPTIONS["reevaluations"],
           stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
-          time_budget: Optional[float] = _RUN_OPTIONS["time_budget"]):
-  """Optimize at every target speed at once: all runs share one batched rollout per generation."""
+          time_budget: Optional[float] = _RUN_OPTIONS["time_budget"],
+          devices: Optional[int] = _RUN_OPTIONS["devices"],
+          keep_checkpoint: bool = typer.Option(
+              False, help="keep the final checkpoint once finished (to extend the budget later)")):
+  """Speed sweep (thesis 5.4): a CMA-ES per (speed, repeat), all in one batch per generation.
+
+  Then the statistics over the repeats of each speed and the plots, in
+  sweeps/ROBOT/NAME/ (summary.json, summary.csv, speed.png, cot.png, stride.png, best/).
+  """
   def targets(name):
+    from jaxwalk.sweep import default_name
     values = parse_speeds(speeds)
-    return (([None] if natural else []) + values,
-            out or pathlib.Path("sweeps") / f"{name}-{values[0]:g}-{values[-1]:g}")
+    folder = out or pathlib.Path("sweeps") / name / default_name(
+        values, natural=natural, repeats=repeats, seed=0 if seed is None else seed)
+    return ([None] if natural else []) + values, folder
   _optimizer_command(targets, robot=robot, repeats=repeats, popsize=popsize,
                      generations=generations, duration=duration, seed=seed, sigma=sigma, init=init,
                      resume=resume, checkpoint_every=checkpoint_every, reevaluations=reevaluations,
-                     stop_after=stop_after, time_budget=time_budget)
+                     stop_after=stop_after, time_budget=time_budget, devices=devices, sweep=True,
+                     keep_checkpoint=keep_checkpoint)
 
 
 def _optimizer_command(targets, *, robot, repeats, popsize, generations, duration, seed, sigma, init,
-                       resume, checkpoint_every, reevaluations, stop_after, time_budget):
+                       resume, checkpoint_every, reevaluations, stop_after, time_budget, devices,
+                       sweep, keep_checkpoint):
   """Create (or resume) a run folder and run it.  `targets(robot_name)` gives the target
-  speeds (None for natural) and the default folder of a new run."""
+  speeds (None for natural) and the default folder of a new run.  Every option is checked
+  before anything is written."""
   try:
-    from jaxwalk.run import Run
+    check_run_options(popsize=popsize, generations=generations, sigma=sigma, seed=seed,
+                      repeats=repeats, reevaluations=reevaluations,
+                      checkpoint_every=checkpoint_every, stop_after=stop_after,
+                      time_budget=time_budget, devices=devices)
+    from jaxwalk.run import Run, RunFinished
     if resume is not None:
-      run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
-                    generations, checkpoint_every)
+      if duration is not None and not math.isfinite(duration):
+        raise ConfigError(f"--duration {duration}: must be a finite number of seconds")
+      try:
+        run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
+                      generations, checkpoint_every, devices)
+      except RunFinished as done:
+        if generations is None or generations <= done.generation:
+          what = "summary.json, best/" if (done.dir / "summary.json").is_file() else "best.json"
+          typer.echo(f"{done.dir} is finished (generation {done.generation}); its results are in "
+                     f"{what}. Nothing to resume.", err=True)
+          return
+        raise ConfigError(f"{done.dir} finished at generation {done.generation} and kept no "
+                          f"checkpoint, so it cannot go on to {generations}; start a new sweep "
+                          "from one of its best files with --init") from None
     else:
       from jaxwalk.robot import load_robot
-      speeds, folder = targets(load_robot(robot).name)
-      r, cfg = _new_config(robot, speeds, seed=0 if seed is None else seed, repeats=repeats,
-                           popsize=popsize or 100, generations=generations or 200,
-                           duration=60.0 if duration is None else duration,
-                           sigma=0.2 if sigma is None else sigma, init=init or "gh10",
-                           reevaluations=reevaluations)
-      run = Run(folder, cfg, command=_command(), checkpoint_every=checkpoint_every)
+      r = load_robot(robot)
+      speeds, folder = targets(r.name)
+      cfg = _new_config(r, speeds, seed=0 if seed is None else seed, repeats=repeats,
+                        popsize=popsize or 100, generations=generations or 200,
+                        duration=60.0 if duration is None else duration,
+                        sigma=0.2 if sigma is None else sigma, init=init or "gh10",
+                        reevaluations=reevaluations)
+      run = Run(folder, cfg, command=_command(), checkpoint_every=checkpoint_every, devices=devices)
   except ConfigError as e:
     _fail(str(e))
-  header = (f"{run.dir}: {run.robot.name}, {len(run.cfg.runs)} run(s) x {run.cfg.popsize} particles "
-            f"in one batch, {run.cfg.duration:g} s rollouts, generation {run.generation}/{run.cfg.generations}")
+  n_speeds = len(dict.fromkeys(spec.target_speed for spec in run.cfg.runs))
+  shape = (f"{len(run.cfg.runs)} instances ({n_speeds} speeds x {len(run.cfg.runs) // n_speeds} repeats)"
+           if sweep and len(run.cfg.runs) % n_speeds == 0 else f"{len(run.cfg.runs)} run(s)")
+  header = (f"{run.dir}: {run.robot.name}, {shape} x {run.cfg.popsize} particles in one batch "
+            f"over {run.opt.n_devices} device(s), {run.cfg.duration:g} s rollouts, "
+            f"generation {run.generation}/{run.cfg.generations}")
   try:
-    results = _run_optimizer(run, stop_after, time_budget, header)
-    if results is not None and len(results) > 1:
-      from jaxwalk.sweep import write_summary
-      typer.echo(f"wrote {write_summary(run.dir, results)}", err=True)
+    _run_optimizer(run, stop_after, time_budget, header, sweep=sweep, keep_checkpoint=keep_checkpoint)
   finally:
     run.close()
 
@@ -296,8 +472,14 @@ def _params_source(source: str, robot_option: str | None):
   run folder (its best.json)."""
   from jaxwalk.params import load_params_file
   from jaxwalk.robot import load_robot
+  from jaxwalk.sweep import is_sweep
   path = pathlib.Path(source)
   if path.is_dir():
+    if is_sweep(path):
+      files = sorted((path / "best").glob("*.json"))
+      example = f"e.g. {files[0]}" if files else "e.g. a best file written with 'jaxwalk best'"
+      raise ConfigError(f"{path} is a sweep of several instances: pass one of its best files "
+                        f"({example}), or the sweep to --compare")
     if not (path / "best.json").is_file():
       raise ConfigError(f"{path}: no best.json (an unfinished run? use 'jaxwalk best {path} --out FILE')")
     path = path / "best.json"
@@ -311,24 +493,42 @@ def _params_source(source: str, robot_option: str | None):
   return r, load_params_file(path if path.is_file() else source, r.space)
 
 
+def _compare_entries(source: str) -> list[tuple]:
+  """(label, robot, params) rows of one --compare value: a params file or run folder, or a
+  sweep folder (one row per target speed, see sweep.representatives)."""
+  from jaxwalk.sweep import is_sweep, representatives
+  path = pathlib.Path(source)
+  if not (path.is_dir() and is_sweep(path)):
+    return [(source, *_params_source(source, None))]
+  from jaxwalk.params import NAMES
+  from jaxwalk.robot import load_robot
+  rows = []
+  for label, entry in representatives(path):
+    r = load_robot(entry.get("robot") or "coman")
+    x = r.space.check([entry["params"][n] for n in NAMES], where=f"{path}: {label}")
+    rows.append((f"{path.name}: {label}", r, x))
+  return rows
+
+
 @app.command()
 def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or a run folder"),
            robot: Optional[str] = typer.Option(None, help="robot (default: the file's 'robot', else coman)"),
            out: pathlib.Path = typer.Option(pathlib.Path("out/report"), help="output folder"),
            duration: float = typer.Option(60.0),
-           compare: Optional[list[str]] = typer.Option(None, "--compare", help="more params files to overlay"),
+           compare: Optional[list[str]] = typer.Option(
+               None, "--compare", help="more params files, run folders or sweep folders (one "
+                                       "walk per target speed) to overlay"),
            video: bool = typer.Option(True, "--video/--no-video")):
   """Gait analysis report (thesis chapter 5): HTML, figures, video and JSON."""
   try:
     r, x = _params_source(source, robot)
-    others = [_params_source(c, None) for c in compare or []]
-    _check_duration(duration, r)
+    others = [row for c in compare or [] for row in _compare_entries(c)]
+    check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   from jaxwalk import report as rep
   if others:
-    entries = [(src, rr, xx) for src, (rr, xx) in zip([source, *compare], [(r, x), *others])]
-    page = rep.write_comparison(entries, out, duration=duration)
+    page = rep.write_comparison([(source, r, x), *others], out, duration=duration)
   else:
     page = rep.write_report(r, x, out, duration=duration, title=f"{r.name}: {source}", video=video)
     for line in rep.summary_lines(json.loads((page.parent / "report.json").read_text())):
@@ -344,7 +544,7 @@ def demo(params: str = typer.Option("robots/coman/params/natural.json", help="pa
   """Replay a gait for 60 s: metrics, strides, a joint-angle plot, an image strip and a video."""
   try:
     r, x = _params_source(params, robot)
-    _check_duration(duration, r)
+    check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   from jaxwalk.demo import run_demo
@@ -354,29 +554,34 @@ def demo(params: str = typer.Option("robots/coman/params/natural.json", help="pa
 
 @app.command()
 def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder"),
-         run: int = typer.Option(0, help="which run of a sweep"),
+         run: int = typer.Option(0, help="which run (instance) of a sweep, in config order"),
          out: Optional[pathlib.Path] = typer.Option(None, help="write the parameters here (JSON)"),
          mean: bool = typer.Option(False, "--mean", help="take the CMA-ES mean, not the best sample")):
-  """Best parameters so far of a (possibly unfinished) run, from its latest checkpoint."""
+  """Best parameters so far of a (possibly unfinished) run or sweep.
+
+  From the latest checkpoint; of a finished sweep (checkpoints pruned), its re-evaluated result.
+  """
   try:
     from jaxwalk.run import snapshot_best
     snaps = snapshot_best(run_dir)
     if not 0 <= run < len(snaps):
       raise ConfigError(f"--run {run}: {run_dir} holds runs 0..{len(snaps) - 1}")
+    if mean and snaps[run].get("cma_mean") is None:
+      raise ConfigError(f"{run_dir}: no CMA-ES mean recorded for run {run}")
   except ConfigError as e:
     _fail(str(e))
   snap = dict(snaps[run])
   if mean:
     snap["params"], snap["best_sample"] = snap.pop("cma_mean"), snap["params"]
-    snap["note"] = ("snapshot of an unfinished run: 'params' is the CMA-ES mean, 'best_sample' "
-                    "the best sample so far; neither re-evaluated")
+    snap["note"] = ("'params' is the CMA-ES mean, 'best_sample' the best sample so far "
+                    "(or, of a finished run, its re-evaluated choice)")
   text = json.dumps(snap, indent=1)
   if out is None:
     typer.echo(text)
   else:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text + "\n")
-    typer.echo(f"wrote {out} (generation {snaps[run]['generation']}, "
+    typer.echo(f"wrote {out} (generation {snap['generation']}, "
                f"best fitness {snaps[run]['best_fitness_during_search']:.2f})")
 
 
