@@ -304,7 +304,6 @@ def _resume(run_dir, given: dict, generations, checkpoint_every, devices):
                       "differ); resume it without them or start a new run")
   if generations is not None and generations != run.cfg.generations:
     run.cfg = dataclasses.replace(run.cfg, generations=generations)
-    run.opt.cfg = run.cfg
     run._write_config()
   return run
 

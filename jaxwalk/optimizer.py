@@ -21,6 +21,7 @@ devices beyond the order of float32 reductions.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from typing import NamedTuple
 
@@ -120,6 +121,13 @@ class Optimizer:
   @property
   def n_devices(self) -> int:
     return self.mesh.size
+
+  @classmethod
+  def shared(cls, robot: Robot, cfg: OptimizerConfig, devices: int | None = None) -> "Optimizer":
+    """An Optimizer for (robot, cfg, device count) on flat ground, built once per process:
+    a resumed or repeated run reuses its compiled functions.  cfg.generations is not part
+    of the key (nothing compiled depends on it)."""
+    return _shared(robot, dataclasses.replace(cfg, generations=0), sharding.device_count(devices))
 
   # -- state ------------------------------------------------------------------------------
   def init(self) -> OptState:
@@ -286,3 +294,8 @@ class Optimizer:
                   "selection": {"chosen": name, "scores": {t[1]: t[0] for t in scored}},
                   "candidates": {t[1]: t[2] for t in scored}})
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def _shared(robot: Robot, cfg: OptimizerConfig, devices: int) -> Optimizer:
+  return Optimizer(robot, cfg, devices=devices)

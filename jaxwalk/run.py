@@ -158,7 +158,7 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
   if not has_checkpoint(run_dir) and finished_generation(run_dir) is not None:
     return finished_best(run_dir)
   robot = load_robot(cfg.robot)
-  opt = Optimizer(robot, cfg)
+  opt = Optimizer.shared(robot, cfg)
   ckpt = Checkpoints(run_dir / "checkpoints")
   try:
     latest = ckpt.latest()
@@ -235,7 +235,7 @@ class Run:
       self.commands = []
     self.robot = load_robot(self.cfg.robot)
     try:
-      self.opt = Optimizer(self.robot, self.cfg, devices=devices)
+      self.opt = Optimizer.shared(self.robot, self.cfg, devices=devices)
     except ValueError as e:
       raise ConfigError(str(e)) from None
     self.commands.append({"command": command or shlex.join(sys.argv),

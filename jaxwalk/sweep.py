@@ -289,6 +289,8 @@ def _panel(ax, data: dict, key: str, factor: float, *, ylabel: str, human_ref=No
       ok = reached[(i["target_speed"], i["seed"])]
       ax.plot(t, i[key] * factor[key], "o", ms=4, color="tab:blue", alpha=0.5,
               mfc="tab:blue" if ok else "none")
+  if rows:
+    ax.plot([], [], "o", ms=4, color="tab:blue", alpha=0.5, label="a repeat (open: missed its target)")
   t = [r["target_speed"] * factor["speed"] for r in rows]
   stat_key = {"average_speed": "speed"}.get(key, key)     # instance key -> per-speed stat
   mean = [np.nan if r[stat_key]["mean"] is None else r[stat_key]["mean"] * factor[key] for r in rows]
@@ -304,6 +306,11 @@ def _panel(ax, data: dict, key: str, factor: float, *, ylabel: str, human_ref=No
     ax.errorbar([human_ref[0]], [human_ref[1]], yerr=[human_ref[2]], fmt="D", color="0.4",
                 capsize=3, label="human (Bovi 2011)")
   ax.set_ylabel(ylabel)
+  _legend(ax)
+
+
+def _legend(ax):
+  """A legend with each label once."""
   handles, labels = ax.get_legend_handles_labels()
   keep = dict(zip(labels, handles))
   if keep:
@@ -335,7 +342,7 @@ def plot_summary(folder: str | pathlib.Path, data: dict) -> list[pathlib.Path]:
       ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="target")
       ax.fill_between([lo, hi], [lo - m, hi - m], [lo + m, hi + m], color="0.85", lw=0,
                       label=f"target ± v_margin ({data['v_margin']:g} m/s robot)")
-      ax.legend(fontsize=7, loc="best")
+      _legend(ax)
     ax.set_xlabel("target speed [m/s]")
     ax.set_title(f"{name}: {scale}")
   paths.append(_save(fig, folder / "speed.png"))
@@ -356,7 +363,7 @@ def plot_summary(folder: str | pathlib.Path, data: dict) -> list[pathlib.Path]:
            human_ref=(hum["speed"], hum["stride_period"]["mean"], hum["stride_period"]["sd"])
            if human else None)
     axes[0, col].set_title(f"{name}: {scale}")
-    axes[1, col].set_xlabel("target speed [m/s]" + (" (human: natural speed)" if human else ""))
+    axes[1, col].set_xlabel("target speed [m/s]" + ("; human: adults at natural speed" if human else ""))
   paths.append(_save(fig, folder / "stride.png"))
   return paths
 

@@ -1,25 +1,204 @@
-"""Speed sweeps: all target speeds in one batched optimization, and the summary files."""
+"""Speed sweeps: independent instances at every (target speed, repeat) in one batched
+optimization, the per-speed summary, the folder layout, resume and report --compare.
+
+One tiny real sweep (3 speeds x 2 repeats x 4 particles, 2 generations of 3 s walks) is run
+once for the module; a second, stopped and resumed, reuses its compiled functions."""
 
 import csv
 import json
+import math
 
+import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from conftest import DURATION
 from jaxwalk import cli
+from jaxwalk import sweep as S
+from jaxwalk.params import load_params_file
+
+RUNNER = CliRunner()
+ARGS = ["sweep", "--speeds", "0.5,0.7", "--natural", "--repeats", "2", "--popsize", "4",
+        "--duration", str(DURATION), "--reevaluations", "1", "--sigma", "0.05"]
+TARGETS = [None, None, 0.5, 0.5, 0.7, 0.7]
 
 
-def test_sweep_runs_every_speed_in_one_batch(tmp_path):
-  out = tmp_path / "sw"
-  res = CliRunner().invoke(cli.app, [
-      "sweep", "--speeds", "0.5,0.7", "--natural", "--popsize", "4", "--generations", "1",
-      "--duration", str(DURATION), "--reevaluations", "0", "--out", str(out)])
+def _log(folder):
+  rows = [json.loads(l) for l in (folder / "log.jsonl").read_text().splitlines()]
+  for r in rows:
+    r.pop("wall_time")
+  return rows
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+  out = tmp_path_factory.mktemp("sweep") / "sw"
+  res = RUNNER.invoke(cli.app, ARGS + ["--generations", "2", "--out", str(out)])
   assert res.exit_code == 0, res.output
-  rows = [json.loads(l) for l in (out / "log.jsonl").read_text().splitlines()]
-  assert [(r["generation"], r["target_speed"]) for r in rows] == [(1, None), (1, 0.5), (1, 0.7)]
-  best = json.loads((out / "best.json").read_text())
-  assert [r["target_speed"] for r in best["runs"]] == [None, 0.5, 0.7]
-  with (out / "sweep.csv").open() as f:
+  return out, res.output
+
+
+def test_every_instance_has_its_own_seed_in_one_batch(finished):
+  folder, output = finished
+  rows = _log(folder)
+  assert [(r["generation"], r["target_speed"], r["seed"]) for r in rows] == \
+      [(g, t, k) for g in (1, 2) for k, t in enumerate(TARGETS)]
+  assert "6 instances (3 speeds x 2 repeats) x 4 particles in one batch over 1 device(s)" in output
+  # From 5 instances on, one progress line per generation summarizes them all.
+  lines = [l for l in output.splitlines() if l.startswith("gen ")]
+  assert len(lines) == 2 and all("6 instances" in l and "at target 0/4" in l for l in lines), output
+
+
+def test_summary_per_target_speed(finished, coman):
+  folder, output = finished
+  data = json.loads((folder / "summary.json").read_text())
+  assert [r["target_speed"] for r in data["speeds"]] == [None, 0.5, 0.7]
+  assert [r["repeats"] for r in data["speeds"]] == [2, 2, 2]
+  assert [r["seeds"] for r in data["speeds"]] == [[0, 1], [2, 3], [4, 5]]
+  assert data["speeds"][0]["reached"] is None
+  best = json.loads((folder / "best.json").read_text())["runs"]
+  for row in data["speeds"][1:]:
+    group = [b for b in best if b["target_speed"] == row["target_speed"]]
+    speeds = [b["metrics"]["average_speed"] for b in group]
+    assert row["reached"] == sum(not b["metrics"]["fell"] and abs(v - row["target_speed"]) < 0.05
+                                 for b, v in zip(group, speeds))
+    assert row["speed"]["mean"] == pytest.approx(np.mean(speeds))
+    assert row["speed"]["sd"] == pytest.approx(np.std(speeds, ddof=1))
+    # Human scale (MODEL §12): V_H = V_R / sqrt(l), l = 0.52 m / 1 m.
+    hs = row["human_scale"]
+    assert hs["target_speed"] == pytest.approx(row["target_speed"] / math.sqrt(0.52))
+    assert hs["speed"]["mean"] == pytest.approx(row["speed"]["mean"] / math.sqrt(0.52))
+  assert len(data["instances"]) == 6
+  with (folder / "summary.csv").open() as f:
     table = list(csv.DictReader(f))
-  assert [row["target_speed"] for row in table] == ["natural", "0.5", "0.7"]
-  assert (out / "sweep.png").stat().st_size > 0
+  assert [r["target_speed"] for r in table] == ["natural", "0.5", "0.7"]
+  assert set(S.SUMMARY_COLUMNS) == set(table[0])
+  with (folder / "instances.csv").open() as f:
+    assert len(list(csv.DictReader(f))) == 6
+  assert "reached" in output and "0/2" in output       # the table printed at the end
+
+
+def test_layout_best_files_and_pruned_checkpoints(finished, coman):
+  folder, _ = finished
+  for name in ("config.json", "log.jsonl", "best.json", "summary.json", "summary.csv",
+               "instances.csv", "speed.png", "cot.png", "stride.png"):
+    assert (folder / name).is_file() and (folder / name).stat().st_size > 0, name
+  names = sorted(p.name for p in (folder / "best").iterdir())
+  assert names == sorted(["natural-s0.json", "natural-s1.json", "0.5-s2.json", "0.5-s3.json",
+                          "0.7-s4.json", "0.7-s5.json"])
+  runs = json.loads((folder / "best.json").read_text())["runs"]
+  for run in runs:
+    path = folder / "best" / f"{S.instance_name(run['target_speed'], run['seed'])}.json"
+    entry = json.loads(path.read_text())
+    assert entry["params"] == run["params"] and {"strides", "reached"} <= set(entry)
+    assert list(load_params_file(path, coman.space)) == list(run["params"].values())
+  assert not (folder / "checkpoints").exists() and not (folder / "checkpoints.pruning").exists()
+
+
+def test_finished_sweep_resume_says_so(finished):
+  folder, _ = finished
+  before = (folder / "config.json").read_text()
+  res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(folder)])
+  assert res.exit_code == 0 and "is finished (generation 2)" in res.output, res.output
+  assert (folder / "config.json").read_text() == before
+  res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(folder), "--generations", "5"])
+  lines = res.output.strip().splitlines()
+  assert res.exit_code == 2 and len(lines) == 1 and "kept no checkpoint" in lines[0], res.output
+
+
+def test_best_of_a_finished_sweep(finished, tmp_path):
+  folder, _ = finished
+  res = RUNNER.invoke(cli.app, ["best", str(folder), "--run", "3", "--out", str(tmp_path / "b.json")])
+  assert res.exit_code == 0, res.output
+  snap = json.loads((tmp_path / "b.json").read_text())
+  entry = json.loads((folder / "best" / "0.5-s3.json").read_text())
+  assert snap["params"] == entry["params"] and snap["generation"] == 2
+  res = RUNNER.invoke(cli.app, ["best", str(folder), "--run", "3", "--mean"])
+  assert res.exit_code == 0 and json.loads(res.output)["params"] == entry["candidates"]["cma_mean"]
+
+
+def test_report_compare_takes_a_sweep(finished, tmp_path):
+  folder, _ = finished
+  rows = cli._compare_entries(str(folder))
+  assert [label.split(": ")[1].split(" (")[0] for label, _, _ in rows] == \
+      ["coman natural", "coman v=0.5", "coman v=0.7"]
+  res = RUNNER.invoke(cli.app, ["report", str(folder)])
+  assert res.exit_code == 2 and "is a sweep" in res.output, res.output
+  res = RUNNER.invoke(cli.app, ["report", "mid", "--compare", str(folder), "--duration", str(DURATION),
+                                "--no-video", "--out", str(tmp_path / "r")])
+  assert res.exit_code == 0, res.output
+  entries = json.loads((tmp_path / "r" / "comparison.json").read_text())
+  assert [e["title"] for e in entries] == ["mid"] + [label for label, _, _ in rows]
+
+
+def test_stopped_sweep_resumes_to_the_same_result(finished, tmp_path):
+  folder, _ = finished
+  other = tmp_path / "sw"
+  res = RUNNER.invoke(cli.app, ARGS + ["--generations", "2", "--stop-after", "1", "--out", str(other)])
+  assert res.exit_code == 0 and "continue with --resume" in res.output, res.output
+  assert (other / "checkpoints" / "1").is_dir() and not (other / "summary.json").exists()
+  res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(other)])
+  assert res.exit_code == 0, res.output
+  assert _log(other) == _log(folder)
+  a = json.loads((folder / "best.json").read_text())["runs"]
+  b = json.loads((other / "best.json").read_text())["runs"]
+  assert [r["params"] for r in a] == [r["params"] for r in b]
+  assert not (other / "checkpoints").exists()
+
+
+# --- without rollouts ---------------------------------------------------------------------
+
+def _result(target, seed, speed, fell=False, cot=8.0, score=250.0):
+  metrics = {"distance": 10.0, "time_walked": 60.0, "average_speed": speed,
+             "cost_of_transport": cot, "fitness": score, "stage": 4, "steps": 0, "fell": fell}
+  return {"robot": "coman", "params": {}, "metrics": metrics, "reevaluations": [metrics],
+          "selection": {"chosen": "cma_mean", "scores": {"cma_mean": score, "best_so_far": 0.0}},
+          "target_speed": target, "seed": seed, "generations": 200, "popsize": 100,
+          "duration": 60.0}
+
+
+def test_summary_statistics_and_plots(coman, tmp_path):
+  results = [_result(0.5, 0, 0.52), _result(0.5, 1, 0.56), _result(0.5, 2, 0.47, fell=True),
+             _result(0.6, 3, 0.61, cot=None), _result(None, 4, 0.9)]
+  strides = [{"stride_length": 1.0, "stride_period": 1.2, "n_strides": 9},
+             {"stride_length": 1.2, "stride_period": 1.4, "n_strides": 9},
+             {"stride_length": None, "stride_period": None, "n_strides": 0},
+             {"stride_length": 1.1, "stride_period": 1.3, "n_strides": 9},
+             {"stride_length": 1.3, "stride_period": 1.2, "n_strides": 9}]
+  data = S.summarize(coman, results, strides)
+  by = {r["target_speed"]: r for r in data["speeds"]}
+  assert list(by) == [0.5, 0.6, None]
+  # 0.52 is within v_margin 0.05 of 0.5; 0.56 is not; 0.47 fell.
+  assert by[0.5]["reached"] == 1 and by[0.5]["fell"] == 1 and by[0.6]["reached"] == 1
+  assert by[0.5]["stride_length"] == {"mean": pytest.approx(1.1), "sd": pytest.approx(np.std([1.0, 1.2], ddof=1)), "n": 2}
+  assert by[0.6]["cost_of_transport"] == {"mean": None, "sd": None, "n": 0}
+  assert by[0.6]["speed"]["sd"] is None                       # one repeat: no SD
+  l = 0.52
+  assert by[0.5]["human_scale"]["stride_length"]["mean"] == pytest.approx(1.1 / l)
+  assert by[0.5]["human_scale"]["stride_period"]["mean"] == pytest.approx(1.3 / math.sqrt(l))
+  assert by[None]["reached"] is None
+  S.plot_summary(tmp_path, data)
+  for name in ("speed.png", "cot.png", "stride.png"):
+    assert (tmp_path / name).stat().st_size > 0
+  # report --compare's pick per speed: the repeat that reached its target, then the best score.
+  (tmp_path / "best.json").write_text(json.dumps({"runs": results}))
+  (tmp_path / "summary.json").write_text(json.dumps(data))
+  picks = S.representatives(tmp_path)
+  assert [(p["target_speed"], p["seed"]) for _, p in picks] == [(0.5, 0), (0.6, 3), (None, 4)]
+
+
+def test_default_names():
+  assert S.default_name([0.5, 0.6, 0.7, 0.8, 0.9], natural=False, repeats=4, seed=0) == "v0.5-0.9-r4"
+  assert S.default_name([0.6, 0.85, 1.1], natural=False, repeats=4, seed=0) == "v0.6-1.1-step0.25-r4"
+  assert S.default_name([0.5, 0.7], natural=True, repeats=2, seed=3) == "natural+v0.5_0.7-r2-s3"
+  assert S.default_name([0.8], natural=False, repeats=1, seed=0) == "v0.8-r1"
+  assert S.instance_name(None, 4) == "natural-s4" and S.instance_name(0.55, 1) == "0.55-s1"
+
+
+def test_generation_summary_counts_instances_at_target():
+  row = lambda t, so_far, best: {"generation": 7, "target_speed": t, "best_so_far": so_far,
+                                 "best_fitness": best, "fallen": 0.5, "wall_time": 1.0}
+  s = S.generation_summary([row(None, 350.0, 350.0), row(0.5, 310.0, 305.0),
+                            row(0.5, 290.0, 250.0), row(0.6, 301.0, 120.0)])
+  assert (s["at_target"], s["with_target"], s["instances"]) == (2, 3, 4)
+  assert s["best"] == 350.0 and s["median"] == pytest.approx(277.5) and s["best_so_far"] == 350.0

@@ -1,0 +1,74 @@
+"""The sharded generation: one generation of a tiny sweep spread over 4 (forced host) CPU
+devices matches the same generation on 1 device, and a checkpoint saved on 4 devices resumes
+on 1.  Runs in a subprocess, since the device count is fixed when jax starts."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+
+from conftest import DURATION
+
+SCRIPT = textwrap.dedent("""
+    import json, sys, tempfile
+    import jax, numpy as np
+    from jaxwalk.checkpoint import Checkpoints
+    from jaxwalk.optimizer import Optimizer, OptimizerConfig, RunSpec
+    from jaxwalk.robot import load_robot
+
+    assert jax.device_count() == 4, jax.devices()
+    robot = load_robot("coman")
+    # 2 instances x 5 particles = 10 walks: padded to 12 on 4 devices.
+    cfg = OptimizerConfig(robot="coman", runs=(RunSpec(0.5, 0), RunSpec(0.7, 1)), popsize=5,
+                          generations=1, duration=float(sys.argv[1]), sigma=0.05,
+                          init_params=tuple(float(v) for v in robot.space.gh10))
+    out = {}
+    for n in (4, 1):
+      opt = Optimizer(robot, cfg, devices=n)
+      state, stats = opt.generation(opt.init())
+      out[n] = {"fitness": np.asarray(stats.fitness).tolist(),
+                "mean": np.asarray(state.es.mean).tolist(),
+                "best": np.asarray(state.best_fitness).tolist(),
+                "steps": int(stats.steps), "mesh": opt.n_devices,
+                "sharding": str(state.es.mean.sharding)}
+      if n == 4:
+        folder = tempfile.mkdtemp()
+        ckpt = Checkpoints(folder)
+        ckpt.save(1, state, {"identity": cfg.identity(), "generation": 1})
+        saved = state
+      else:
+        restored, _ = ckpt.restore(1, opt.init(), cfg.identity())
+        ckpt.close()
+        same = jax.tree_util.tree_map(lambda a, b: bool(np.array_equal(np.asarray(a), np.asarray(b))),
+                                      restored, saved)
+        out["restored_on_1"] = all(jax.tree_util.tree_leaves(same))
+        out["restored_devices"] = len(restored.es.mean.sharding.device_set)
+    print("RESULT " + json.dumps(out))
+""")
+
+
+def test_four_devices_match_one():
+  env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
+             JAX_PLATFORMS="cpu")
+  env.pop("JAXWALK_DEVICES", None)
+  proc = subprocess.run([sys.executable, "-c", SCRIPT, str(DURATION)], env=env,
+                        capture_output=True, text=True, timeout=900)
+  assert proc.returncode == 0, proc.stdout + proc.stderr
+  line = [l for l in proc.stdout.splitlines() if l.startswith("RESULT ")][-1]
+  out = json.loads(line[len("RESULT "):])
+  four, one = out["4"], out["1"]
+  assert four["mesh"] == 4 and one["mesh"] == 1
+  f4, f1 = np.asarray(four["fitness"]), np.asarray(one["fitness"])
+  assert f4.shape == (2, 5)                      # the padding is dropped before tell
+  np.testing.assert_allclose(f4, f1, rtol=1e-5, atol=1e-4)
+  # Equal fitness ranking within every instance, hence the same CMA-ES update.
+  assert (np.argsort(-f4, axis=1, kind="stable") == np.argsort(-f1, axis=1, kind="stable")).all()
+  np.testing.assert_allclose(four["mean"], one["mean"], rtol=1e-5, atol=1e-6)
+  np.testing.assert_allclose(four["best"], one["best"], rtol=1e-5, atol=1e-4)
+  assert four["steps"] == one["steps"]
+  assert "P()" in four["sharding"]               # the CMA-ES state stays replicated
+  # A checkpoint of the 4-device run restores bit-identically onto 1 device.
+  assert out["restored_on_1"] and out["restored_devices"] == 1
