@@ -115,3 +115,78 @@ def test_cli_rollout_json():
   out = json.loads(result.output.strip().splitlines()[-1])
   assert set(out) == {"distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
                       "stage", "steps", "fell"}
+
+
+# Every numeric option of every command, tried as a new user would: one line, exit code 2,
+# nothing written (the commands run in an empty folder with their default outputs).
+BAD_NUMBERS = [
+    (["rollout", "--duration", "nan"], "--duration nan: must be a finite number"),
+    (["rollout", "--duration", "inf"], "--duration inf: must be a finite number"),
+    (["rollout", "--duration", "1e9"], "over the 3600 s limit"),
+    (["rollout", "--duration", "2"], "longer than the 2 s initiation"),
+    (["rollout", "--duration", "abc"], "Invalid value for '--duration'"),
+    (["rollout", "--speed", "-1"], "--speed -1 is outside (0, 5) m/s"),
+    (["rollout", "--speed", "nan"], "--speed nan: must be a finite number"),
+    (["rollout", "--speed", "5"], "--speed 5 is outside (0, 5) m/s"),
+    (["rollout", "--seed", "-1"], "--seed -1 is outside [0, 2.14748e+09]"),
+    (["rollout", "--bogus", "1"], "No such option"),
+    (["optimize", "--popsize", "3"], "--popsize 3 is outside [4, 100000]"),
+    (["optimize", "--popsize", "1.5"], "Invalid value for '--popsize'"),
+    (["optimize", "--generations", "0"], "--generations 0 is outside [1, 1e+06]"),
+    (["optimize", "--sigma", "0"], "--sigma 0 is outside (0, 1]"),
+    (["optimize", "--sigma", "1.5"], "--sigma 1.5 is outside (0, 1]"),
+    (["optimize", "--sigma", "nan"], "--sigma nan: must be a finite number"),
+    (["optimize", "--seed", "-2"], "--seed -2 is outside"),
+    (["optimize", "--speed", "-1"], "--speed -1 is outside (0, 5) m/s"),
+    (["optimize", "--speed", "inf"], "--speed inf: must be a finite number"),
+    (["optimize", "--duration", "nan"], "--duration nan: must be a finite number"),
+    (["optimize", "--duration", "1e9"], "over the 3600 s limit"),
+    (["optimize", "--time-budget", "0"], "--time-budget 0 is outside (0, 1e+07] s"),
+    (["optimize", "--time-budget", "nan"], "--time-budget nan: must be a finite number"),
+    (["optimize", "--stop-after", "0"], "--stop-after 0 is outside"),
+    (["optimize", "--checkpoint-every", "0"], "--checkpoint-every 0 is outside"),
+    (["optimize", "--reevaluations", "-1"], "--reevaluations -1 is outside [0, 100]"),
+    (["optimize", "--devices", "0"], "--devices 0 is outside [1, 1]"),
+    (["optimize", "--devices", "2"], "--devices 2 is outside [1, 1]"),
+    (["optimize", "--robot", "nao"], "unknown robot 'nao'"),
+    (["optimize", "--init", "nowhere.json"], "cannot read parameter file"),
+    (["sweep", "--speeds", "0.9:0.5"], "runs backwards"),
+    (["sweep", "--speeds", "abc"], "expected LOW:HIGH"),
+    (["sweep", "--speeds", "-0.5:0.9"], "-0.5 m/s is not a walking speed"),
+    (["sweep", "--speeds", "0.5,-0.7"], "-0.7 m/s is not a walking speed"),
+    (["sweep", "--speeds", "0.5:0.9:0"], "step must be positive"),
+    (["sweep", "--speeds", "0.5:nan"], "expected LOW:HIGH"),
+    (["sweep", "--speeds", "0.5,0.5"], "names a speed twice"),
+    (["sweep", "--speeds", "0.5:1000:0.1"], "at most 1001"),
+    (["sweep", "--repeats", "0"], "--repeats 0 is outside [1, 1000]"),
+    (["sweep", "--robot", "nao"], "unknown robot 'nao'"),
+    (["sweep", "--popsize", "2"], "--popsize 2 is outside"),
+    (["sweep", "--duration", "-3"], "longer than"),
+    (["sweep", "--seed", "2147483647"], "the last instance's seed"),
+    (["report", "mid", "--duration", "nan"], "--duration nan: must be a finite number"),
+    (["report", "mid", "--duration", "4000"], "over the 3600 s limit"),
+    (["demo", "--params", "mid", "--duration", "-1"], "longer than"),
+    (["demo", "--params", "mid", "--duration", "inf"], "must be a finite number"),
+    (["best", ".", "--run", "-1"], "not a readable run folder"),
+    (["best", ".", "--run", "x"], "Invalid value for '--run'"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD_NUMBERS, ids=[" ".join(a) for a, _ in BAD_NUMBERS])
+def test_bad_numbers_are_one_line_and_write_nothing(tmp_path, monkeypatch, args, message):
+  monkeypatch.chdir(tmp_path)
+  result = RUNNER.invoke(cli.app, args)
+  assert result.exit_code == 2, result.output
+  lines = [l for l in result.output.strip().splitlines() if l]
+  assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], result.output
+  assert "Traceback" not in result.output
+  assert list(tmp_path.iterdir()) == []
+
+
+def test_resume_refuses_bad_numbers_before_touching_the_run(tmp_path):
+  run = tmp_path / "r"
+  run.mkdir()
+  (run / "config.json").write_text("{}")
+  result = RUNNER.invoke(cli.app, ["sweep", "--resume", str(run), "--generations", "0"])
+  assert result.exit_code == 2 and "--generations 0 is outside" in result.output, result.output
+  assert (run / "config.json").read_text() == "{}"
