@@ -5,6 +5,11 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml constraints.txt | cksum | cut -d' ' -f1)
 ROBOT ?= coman
 SPEEDS ?= 0.5:0.9
+REPEATS ?= 4
+POPSIZE ?= 100
+GENERATIONS ?= 200
+SEED ?= 0
+DURATION ?= 60
 PARAMS ?= robots/$(ROBOT)/params/natural.json
 OUT ?= out
 export PYTHONUNBUFFERED := 1
@@ -35,8 +40,17 @@ test: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)
 
+# make sweep ROBOT=coman SPEEDS=0.5:0.9 [REPEATS=4 POPSIZE=100 GENERATIONS=200 SEED=0 DURATION=60]
+#   [DEVICES=n] [SWEEP_OUT=folder]    (default folder sweeps/ROBOT/vLOW-HIGH-rREPEATS)
+# make sweep RESUME=sweeps/coman/v0.5-0.9-r4 [GENERATIONS=n]   continues a stopped sweep
 sweep: $(STAMP)
-	$(BIN)/jaxwalk sweep --robot $(ROBOT) --speeds $(SPEEDS)
+ifdef RESUME
+	$(BIN)/jaxwalk sweep --resume $(RESUME) $(if $(filter command line,$(origin GENERATIONS)),--generations $(GENERATIONS)) $(if $(DEVICES),--devices $(DEVICES))
+else
+	$(BIN)/jaxwalk sweep --robot $(ROBOT) --speeds $(SPEEDS) --repeats $(REPEATS) --popsize $(POPSIZE) \
+	  --generations $(GENERATIONS) --seed $(SEED) --duration $(DURATION) \
+	  $(if $(DEVICES),--devices $(DEVICES)) $(if $(SWEEP_OUT),--out $(SWEEP_OUT))
+endif
 
 report: $(STAMP)
 	$(BIN)/jaxwalk report $(PARAMS) --out $(OUT)/report
