@@ -191,13 +191,16 @@ class _Progress:
   many are at their target, fallen share); under a live bar when stderr is a terminal."""
 
   def __init__(self, cfg, total: int, start: int):
+    import jax
     from rich.console import Console
     self.cfg, self.total, self.start = cfg, total, start
-    self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+    # Of a multi-host run, process 0 speaks for all.
+    self.console = Console(stderr=True, highlight=False, soft_wrap=True,
+                           quiet=jax.process_index() != 0)
     self.bar = None
 
   def __enter__(self):
-    if self.console.is_terminal:
+    if self.console.is_terminal and not self.console.quiet:
       from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
       self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                           TimeElapsedColumn(), console=self.console)
@@ -421,6 +424,8 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
   """Create (or resume) a run folder and run it.  `targets(robot_name)` gives the target
   speeds (None for natural) and the default folder of a new run.  Every option is checked
   before anything is written."""
+  from jaxwalk.sharding import init_distributed
+  init_distributed()
   try:
     check_run_options(popsize=popsize, generations=generations, sigma=sigma, seed=seed,
                       repeats=repeats, reevaluations=reevaluations,

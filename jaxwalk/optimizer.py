@@ -114,6 +114,7 @@ class Optimizer:
     self.mesh = sharding.make_mesh(devices)
     self.replicated = sharding.replicated(self.mesh)
     self._simulate = sharding.shard_batch(rollout_mod._simulate_fn(robot, self.n_steps), self.mesh)
+    self._init = jax.jit(self._init_impl, out_shardings=self.replicated)
     self._generation = jax.jit(self._generation_impl, out_shardings=self.replicated)
     self._evaluate = jax.jit(self._evaluate_impl, out_shardings=self.replicated)
     self._record = jax.jit(self._record_impl, out_shardings=self.replicated)
@@ -131,6 +132,11 @@ class Optimizer:
 
   # -- state ------------------------------------------------------------------------------
   def init(self) -> OptState:
+    """Generation 0 of every run, replicated over the mesh (computed there, by one jitted
+    call without inputs, so that every host of a multi-host run holds the same)."""
+    return self._init()
+
+  def _init_impl(self) -> OptState:
     start = np.asarray(self.cfg.init_params if self.cfg.init_params else self.robot.space.gh10)
     mean = jnp.asarray(self.robot.space.to_unit(start), jnp.float32)
     keys = jnp.stack([jax.random.PRNGKey(r.seed) for r in self.cfg.runs])
@@ -142,8 +148,7 @@ class Optimizer:
     # Strong dtypes from the start: evosax's init returns weakly typed leaves and tell()
     # strongly typed ones, which would compile generation 0 twice and could make a
     # resumed run differ from an uninterrupted one.
-    state = jax.tree_util.tree_map(lambda a: jnp.array(a, dtype=jnp.asarray(a).dtype), state)
-    return self.place(state)
+    return jax.tree_util.tree_map(lambda a: jnp.array(a, dtype=jnp.asarray(a).dtype), state)
 
   def place(self, state: OptState) -> OptState:
     """The state replicated over the mesh (a no-op for a state that already is)."""
@@ -218,9 +223,13 @@ class Optimizer:
     """
     has = np.asarray([v is not None for v in target_speed])
     target = np.asarray([0.0 if v is None else v for v in target_speed], np.float32)
-    m = self._evaluate(jnp.asarray(params, jnp.float32), jnp.asarray(push, jnp.float32),
-                       jnp.asarray(target), jnp.asarray(has))
+    m = self._evaluate(*self._inputs(np.asarray(params, np.float32), np.asarray(push, np.float32),
+                                     target, has))
     return jax.tree_util.tree_map(np.asarray, m)
+
+  def _inputs(self, *arrays):
+    """Host arrays replicated over the mesh (what a multi-host jit call needs)."""
+    return jax.device_put(arrays, self.replicated)
 
   def _record_impl(self, x, push, target, has):
     fn = rollout_mod._record_fn(self.robot, self.n_steps, rollout_mod.RECORD_EVERY)
@@ -234,8 +243,8 @@ class Optimizer:
     n = len(target_speed)
     has = np.asarray([v is not None for v in target_speed])
     target = np.asarray([0.0 if v is None else v for v in target_speed], np.float32)
-    m, infos = self._record(jnp.asarray(params, jnp.float32), jnp.zeros((n,), jnp.float32),
-                            jnp.asarray(target), jnp.asarray(has))
+    m, infos = self._record(*self._inputs(np.asarray(params, np.float32),
+                                          np.zeros((n,), np.float32), target, has))
     return jax.tree_util.tree_map(np.asarray, (m, infos))
 
   # -- results ------------------------------------------------------------------------------

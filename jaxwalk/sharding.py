@@ -23,6 +23,24 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 
 AXIS = "particles"
 DEVICES_ENV = "JAXWALK_DEVICES"   # default device count when none is asked for
+DISTRIBUTED_ENV = "JAXWALK_DISTRIBUTED"
+
+
+def init_distributed() -> bool:
+  """jax.distributed.initialize() when $JAXWALK_DISTRIBUTED is 1: one process per host, all
+  running the same command (see the README).  The coordinator comes from
+  $JAXWALK_COORDINATOR (host:port), $JAXWALK_NUM_PROCESSES and $JAXWALK_PROCESS_ID when
+  set, else from the cluster (SLURM, Open MPI, ...), as jax detects it.  Must run before
+  anything else touches jax's devices.  Returns whether it initialized."""
+  if os.environ.get(DISTRIBUTED_ENV, "").strip() not in ("1", "true", "yes"):
+    return False
+  kwargs = {}
+  if os.environ.get("JAXWALK_COORDINATOR"):
+    kwargs = dict(coordinator_address=os.environ["JAXWALK_COORDINATOR"],
+                  num_processes=int(os.environ["JAXWALK_NUM_PROCESSES"]),
+                  process_id=int(os.environ["JAXWALK_PROCESS_ID"]))
+  jax.distributed.initialize(**kwargs)
+  return True
 
 
 def device_count(devices: int | None = None) -> int:

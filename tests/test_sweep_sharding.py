@@ -1,4 +1,5 @@
-"""The sharded generation: one generation of a tiny sweep spread over 4 (forced host) CPU
+"""The sharded generation: one generation of a tiny sweep (2.5 s walks, which end soon after
+the 2 s initiation, so little float32 noise is amplified) spread over 4 (forced host) CPU
 devices matches the same generation on 1 device, and a checkpoint saved on 4 devices resumes
 on 1.  Runs in a subprocess, since the device count is fixed when jax starts."""
 
@@ -10,7 +11,6 @@ import textwrap
 
 import numpy as np
 
-from conftest import DURATION
 
 SCRIPT = textwrap.dedent("""
     import json, sys, tempfile
@@ -54,7 +54,7 @@ def test_four_devices_match_one():
   env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
              JAX_PLATFORMS="cpu")
   env.pop("JAXWALK_DEVICES", None)
-  proc = subprocess.run([sys.executable, "-c", SCRIPT, str(DURATION)], env=env,
+  proc = subprocess.run([sys.executable, "-c", SCRIPT, "2.5"], env=env,
                         capture_output=True, text=True, timeout=900)
   assert proc.returncode == 0, proc.stdout + proc.stderr
   line = [l for l in proc.stdout.splitlines() if l.startswith("RESULT ")][-1]
