@@ -15,7 +15,8 @@ One generation -- ask, batched rollout of every run's population, tell, best-so-
 one jitted function of an explicit state pytree (OptState); the Python loop around it
 only logs and checkpoints.  The batch of R * P walks is spread over every visible device
 (sharding.py); the state stays replicated, so the result does not depend on the number of
-devices beyond the order of float32 reductions.
+devices beyond float32 rounding (XLA's code for a walk can differ in its last bits with the
+batch size per device).
 """
 
 from __future__ import annotations

@@ -290,7 +290,8 @@ def _panel(ax, data: dict, key: str, factor: float, *, ylabel: str, human_ref=No
       ax.plot(t, i[key] * factor[key], "o", ms=4, color="tab:blue", alpha=0.5,
               mfc="tab:blue" if ok else "none")
   if rows:
-    ax.plot([], [], "o", ms=4, color="tab:blue", alpha=0.5, label="a repeat (open: missed its target)")
+    ax.plot([], [], "o", ms=4, color="tab:blue", alpha=0.5,
+            label="a repeat (filled: reached its target)")
   t = [r["target_speed"] * factor["speed"] for r in rows]
   stat_key = {"average_speed": "speed"}.get(key, key)     # instance key -> per-speed stat
   mean = [np.nan if r[stat_key]["mean"] is None else r[stat_key]["mean"] * factor[key] for r in rows]
@@ -400,14 +401,15 @@ def representatives(folder: str | pathlib.Path) -> list[tuple[str, dict]]:
   if summary.is_file():
     for i in json.loads(summary.read_text())["instances"]:
       flags[(i["target_speed"], i["seed"])] = bool(i["reached"])
+
+  def rank(r):
+    sel = r.get("selection")
+    score = sel["scores"][sel["chosen"]] if sel else r["metrics"]["fitness"]
+    return (flags.get((r["target_speed"], r["seed"]), False), score)
+
   out = []
   for target in dict.fromkeys(r["target_speed"] for r in runs):
-    group = [r for r in runs if r["target_speed"] == target]
-
-    def rank(r):
-      score = r["selection"]["scores"][r["selection"]["chosen"]] if "selection" in r else r["metrics"]["fitness"]
-      return (flags.get((r["target_speed"], r["seed"]), False), score)
-    pick = max(group, key=rank)
+    pick = max((r for r in runs if r["target_speed"] == target), key=rank)
     label = f"{pick['robot']} {'natural' if target is None else f'v={target:g}'} (s{pick['seed']})"
     out.append((label, pick))
   return out

@@ -170,7 +170,8 @@ def test_summary_statistics_and_plots(coman, tmp_path):
   assert list(by) == [0.5, 0.6, None]
   # 0.52 is within v_margin 0.05 of 0.5; 0.56 is not; 0.47 fell.
   assert by[0.5]["reached"] == 1 and by[0.5]["fell"] == 1 and by[0.6]["reached"] == 1
-  assert by[0.5]["stride_length"] == {"mean": pytest.approx(1.1), "sd": pytest.approx(np.std([1.0, 1.2], ddof=1)), "n": 2}
+  assert by[0.5]["stride_length"] == {"mean": pytest.approx(1.1), "n": 2,
+                                      "sd": pytest.approx(np.std([1.0, 1.2], ddof=1))}
   assert by[0.6]["cost_of_transport"] == {"mean": None, "sd": None, "n": 0}
   assert by[0.6]["speed"]["sd"] is None                       # one repeat: no SD
   l = 0.52
