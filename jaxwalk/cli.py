@@ -482,7 +482,7 @@ def _params_source(source: str, robot_option: str | None):
     if is_sweep(path):
       files = sorted((path / "best").glob("*.json"))
       example = f"e.g. {files[0]}" if files else "e.g. a best file written with 'jaxwalk best'"
-      raise ConfigError(f"{path} is a sweep of several instances: pass one of its best files "
+      raise ConfigError(f"{path} is a sweep folder: pass one of its best files "
                         f"({example}), or the sweep to --compare")
     if not (path / "best.json").is_file():
       raise ConfigError(f"{path}: no best.json (an unfinished run? use 'jaxwalk best {path} --out FILE')")
