@@ -95,19 +95,10 @@ def muscle_angles(g: Geometry, q):
 
 
 def _gather_sum(values, groups):
-  """sum over each row of `groups` (static indices, -1 = none) of values[index].
-
-  Written as one gather and an add per column: a reduction over so short an axis is a
-  slow operation of its own on XLA CPU, an add fuses with its neighbours.
-  """
-  out = None
-  for col in range(groups.shape[1]):
-    idx = groups[:, col]
-    term = values[np.maximum(idx, 0)]
-    if not np.all(idx >= 0):
-      term = jnp.where(idx >= 0, term, 0.0)
-    out = term if out is None else out + term
-  return out
+  """sum over each row of `groups` (static indices, -1 = none) of values[index]."""
+  valid = groups >= 0
+  picked = values[np.where(valid, groups, 0)]
+  return jnp.sum(jnp.where(valid, picked, 0.0), axis=-1)
 
 
 def pair_lever_arms(g: Geometry, phi):
