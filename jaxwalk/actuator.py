@@ -1,6 +1,8 @@
 """Joint actuators and their low-level torque controllers (MODEL.md section 8, thesis 3.1.2).
 
 DC motor (NAO):  T = (k/R) V - (k^2/R) w                                   (thesis eq. 3.7)
+  The motor's inductance is neglected, so the current follows the voltage at once and
+  an open-loop voltage V = (T_ref [+ (k^2/R) w]) / (k/R) delivers the torque.
 SEA (CoMan, WalkMan, Atlas):
   J_m dw_m/dt = T_m - T_load,  T_m = (k/R) V - (k^2/R) w_m                 (eqs. 3.8, 3.9)
   T_load = K_s (theta_m - theta_l) + D_s (w_m - w_l)                        (eq. 3.10)
@@ -11,6 +13,8 @@ motor tracks theta_l + T_ref/K_s, the angle at which the spring carries T_ref, w
   V = T_ref/(k/R) + kp (theta_l + T_ref/K_s - theta_m) + kd (w_l - w_m) [+ (k^2/R) w_m/(k/R)]
 i.e. a torque feedforward, a PD loop on the motor, and optionally back-EMF compensation.
 The gains place the motor's closed loop (load held) at a chosen bandwidth and damping.
+Every controller's voltage saturates at the motor's supply voltage, and the joint's torque
+limit clips the reference before it (walker.py), as the hardware would.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ class SeaParams(NamedTuple):
   kp: jax.Array         # [V/rad]
   kd: jax.Array         # [V s/rad]
   compensate: jax.Array # 1.0 to cancel the back-EMF in the controller, else 0.0
+  v_max: jax.Array      # supply voltage [V]: the controller's output saturates there
 
 
 class SeaState(NamedTuple):
@@ -63,9 +68,11 @@ def sea_load_torque(s: SeaState, q_l, w_l, p: SeaParams):
 
 
 def sea_voltage(s: SeaState, torque_ref, q_l, w_l, p: SeaParams):
+  """The low-level controller's voltage, saturated at the supply voltage."""
   theta_ref = q_l + torque_ref / p.K_s
-  return (torque_ref / p.k_over_R + p.kp * (theta_ref - s.theta_m) + p.kd * (w_l - s.omega_m)
-          + p.compensate * p.bemf / p.k_over_R * s.omega_m)
+  volts = (torque_ref / p.k_over_R + p.kp * (theta_ref - s.theta_m) + p.kd * (w_l - s.omega_m)
+           + p.compensate * p.bemf / p.k_over_R * s.omega_m)
+  return jnp.clip(volts, -p.v_max, p.v_max)
 
 
 def sea_step(s: SeaState, torque_ref, q_l, w_l, p: SeaParams, dt):
@@ -81,6 +88,7 @@ class DcParams(NamedTuple):
   k_over_R: jax.Array   # [Nm/V], joint side
   bemf: jax.Array       # k^2/R [Nm s/rad], joint side
   compensate: jax.Array
+  v_max: jax.Array      # supply voltage [V]
 
 
 def dc_torque(volts, omega, p: DcParams):
@@ -89,5 +97,12 @@ def dc_torque(volts, omega, p: DcParams):
 
 
 def dc_voltage(torque_ref, omega, p: DcParams):
-  """Open-loop torque control: feedforward, with optional back-EMF compensation."""
-  return (torque_ref + p.compensate * p.bemf * omega) / p.k_over_R
+  """Open-loop torque control: feedforward, with optional back-EMF compensation, saturated
+  at the supply voltage."""
+  volts = (torque_ref + p.compensate * p.bemf * omega) / p.k_over_R
+  return jnp.clip(volts, -p.v_max, p.v_max)
+
+
+def dc_step(torque_ref, omega, p: DcParams):
+  """The torque a DC-motor joint delivers for a torque command at joint speed omega."""
+  return dc_torque(dc_voltage(torque_ref, omega, p), omega, p)

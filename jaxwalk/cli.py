@@ -1,4 +1,4 @@
-"""Command line: `jaxwalk rollout | optimize | sweep | report | demo | best`.
+"""Command line: `jaxwalk rollout | optimize | sweep | evaluate | report | demo | best | import-urdf`.
 
 Bad input (an unknown robot, a broken robot.toml, parameters of the wrong length or outside
 their bounds, a params file that is not JSON, a reversed speed range, a number out of its
@@ -19,7 +19,7 @@ from typing import Optional
 import typer
 from typer.core import TyperGroup
 
-from jaxwalk.config import ConfigError
+from jaxwalk.config import DEFAULT_ROBOT, ConfigError
 
 MAX_DURATION = 3600.0     # [s] simulated per walk
 MAX_SPEED = 5.0           # [m/s] target speeds are in (0, MAX_SPEED)
@@ -157,7 +157,7 @@ def parse_speeds(text: str) -> list[float]:
 
 
 @app.command()
-def rollout(robot: str = typer.Option("coman", help="robot name under robots/ or a robot folder"),
+def rollout(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots/ or a robot folder"),
             params: str = typer.Option("mid", help="params JSON file, 'mid' or 'gh10'"),
             duration: float = typer.Option(60.0, help="simulated seconds"),
             speed: Optional[float] = typer.Option(None, help="target speed for the fitness [m/s]"),
@@ -352,7 +352,7 @@ _RUN_OPTIONS = dict(
 
 
 @app.command()
-def optimize(robot: str = typer.Option("coman", help="robot name under robots/ or a robot folder"),
+def optimize(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots/ or a robot folder"),
              speed: Optional[float] = typer.Option(None, help="target speed [m/s] (adds stages 3 and 4)"),
              popsize: Optional[int] = _RUN_OPTIONS["popsize"],
              generations: Optional[int] = _RUN_OPTIONS["generations"],
@@ -380,7 +380,7 @@ def optimize(robot: str = typer.Option("coman", help="robot name under robots/ o
 
 
 @app.command()
-def sweep(robot: str = typer.Option("coman", help="robot name under robots/ or a robot folder"),
+def sweep(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots/ or a robot folder"),
           speeds: str = typer.Option("0.5:0.9", help="LOW:HIGH[:STEP] (step 0.1) or a comma list [m/s]"),
           natural: bool = typer.Option(False, help="also optimize at natural speed (no target)"),
           repeats: int = typer.Option(4, help="independent runs per speed (the thesis ran 4)"),
@@ -493,7 +493,7 @@ def _params_source(source: str, robot_option: str | None):
       name = json.loads(path.read_text()).get("robot")
     except (json.JSONDecodeError, AttributeError):
       name = None
-  r = load_robot(name or "coman")
+  r = load_robot(name or DEFAULT_ROBOT)
   return r, load_params_file(path if path.is_file() else source, r.space)
 
 
@@ -508,7 +508,7 @@ def _compare_entries(source: str) -> list[tuple]:
   from jaxwalk.robot import load_robot
   rows = []
   for label, entry in representatives(path):
-    r = load_robot(entry.get("robot") or "coman")
+    r = load_robot(entry.get("robot") or DEFAULT_ROBOT)
     x = r.space.check([entry["params"][n] for n in NAMES], where=f"{path}: {label}")
     rows.append((f"{path.name}: {label}", r, x))
   return rows
@@ -516,7 +516,7 @@ def _compare_entries(source: str) -> list[tuple]:
 
 @app.command()
 def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or a run folder"),
-           robot: Optional[str] = typer.Option(None, help="robot (default: the file's 'robot', else coman)"),
+           robot: Optional[str] = typer.Option(None, help=f"robot (default: the file's 'robot', else {DEFAULT_ROBOT})"),
            out: pathlib.Path = typer.Option(pathlib.Path("out/report"), help="output folder"),
            duration: float = typer.Option(60.0),
            compare: Optional[list[str]] = typer.Option(
@@ -541,7 +541,29 @@ def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or
 
 
 @app.command()
-def demo(params: str = typer.Option("robots/coman/params/natural.json", help="params JSON or run folder"),
+def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or a run folder"),
+             robot: Optional[str] = typer.Option(None, help=f"robot (default: the file's 'robot', else {DEFAULT_ROBOT})"),
+             pushes: int = typer.Option(8, help="walks with a random initial push"),
+             seed: int = typer.Option(0, help="seed of the pushes"),
+             json_out: bool = typer.Option(False, "--json", help="print the rows as one JSON list")):
+  """Robustness table: flat 60 and 90 s, random pushes, rows of bumps, small slopes."""
+  try:
+    r, x = _params_source(source, robot)
+    check_number("--pushes", pushes, 0, 1000, what="pushed walks")
+    check_seed("--seed", seed)
+  except ConfigError as e:
+    _fail(str(e))
+  from jaxwalk import evaluate as ev
+  rows = ev.evaluate(r, x, pushes=pushes, seed=seed)
+  if json_out:
+    typer.echo(json.dumps(rows))
+  else:
+    typer.echo(f"{r.name}: {source}")
+    typer.echo(ev.table(rows))
+
+
+@app.command()
+def demo(params: str = typer.Option(f"robots/{DEFAULT_ROBOT}/params/natural.json", help="params JSON or run folder"),
          robot: Optional[str] = typer.Option(None),
          out: pathlib.Path = typer.Option(pathlib.Path("out")),
          duration: float = typer.Option(60.0)):
@@ -587,6 +609,26 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
     out.write_text(text + "\n")
     typer.echo(f"wrote {out} (generation {snap['generation']}, "
                f"best fitness {snaps[run]['best_fitness_during_search']:.2f})")
+
+
+@app.command("import-urdf")
+def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF file"),
+                name: str = typer.Option(..., help="robot name (letters, digits, '-' and '_')"),
+                out: Optional[pathlib.Path] = typer.Option(None, help="robot folder to write [robots/NAME]")):
+  """A robot folder (figures.json, robot.toml, MJCF) from a URDF (the thesis's Appendix A)."""
+  from jaxwalk.robot_folder import import_urdf as run_import
+  try:
+    folder, warnings = run_import(urdf, name, out)
+  except ConfigError as e:
+    _fail(str(e))
+  for w in warnings:
+    typer.echo(f"warning: {w}", err=True)
+  figures = json.loads((folder / "figures.json").read_text())
+  toml = (folder / "robot.toml").read_text()
+  typer.echo(f"wrote {folder}: {figures['total_mass_kg']:.3f} kg, L_R {figures['leg_summary']['root_frame_height_above_sole_m']:.3f} m, "
+             f"{'trunk joint' if 'trunk_joint = true' in toml else 'no trunk joint'}, "
+             f"{'arms' if 'arms = true' in toml else 'arms lumped'}; check robot.toml, then "
+             f"jaxwalk rollout --robot {folder} --params gh10 --duration 5")
 
 
 def main():

@@ -16,6 +16,7 @@ from typing import Any
 
 PACKAGE_DATA = pathlib.Path(__file__).parent / "data"
 ROBOTS_DIR = pathlib.Path(__file__).resolve().parent.parent / "robots"
+DEFAULT_ROBOT = "coman"   # the command line's robot when none is named (robots/coman)
 
 LEG_JOINTS = ("hip", "knee", "ankle")
 ARM_JOINTS = ("shoulder", "elbow")
@@ -95,31 +96,45 @@ class _Reader:
     return {j: sub.number(j, positive=positive, nonneg=nonneg) for j in joints}
 
 
+ACTUATOR_KINDS = ("sea", "dc", "torque")
+
+
 @dataclasses.dataclass(frozen=True)
-class SeaType:
-  """One SEA type of Tables B.2/B.3 plus its low-level controller design target."""
-  J_m: float          # motor inertia, joint side [kg m^2]
-  k_over_R: float     # voltage-to-torque ratio [Nm/V]
-  bemf: float         # k^2/R [Nm s/rad]
-  K_s: float          # spring stiffness [Nm/rad]
-  D_s: float          # spring damping [Nm s/rad]
-  bandwidth_hz: float
-  damping_ratio: float
+class ActuatorType:
+  """One actuator type of the thesis's Appendix B (joint-side figures).
+
+  kind "sea": a DC motor behind a series spring (Tables B.2, B.3, eqs. 3.8-3.10);
+  "dc": a geared DC motor driving the joint directly (Table B.1, eq. 3.7);
+  "torque": an ideal torque source (a robot whose motors are not described).
+  """
+  kind: str
+  k_over_R: float = 0.0     # voltage-to-torque ratio [Nm/V]
+  bemf: float = 0.0         # k^2/R [Nm s/rad]
+  J_m: float = 0.0          # SEA motor inertia [kg m^2]
+  K_s: float = 0.0          # SEA spring stiffness [Nm/rad]
+  D_s: float = 0.0          # SEA spring damping [Nm s/rad]
+  voltage: float | None = None       # supply voltage [V] (saturates the command), None: none
+  torque_limit: float | None = None  # joint torque limit [Nm], None: the scaled default
 
 
 @dataclasses.dataclass(frozen=True)
 class RobotConfig:
-  """Everything robot-specific, as read from robot.toml."""
+  """Everything robot-specific, as read from robot.toml (the segment figures are in the
+  figures file, the generated MJCF next to it; human-scale controller constants are in
+  jaxwalk/data/controller.toml and reach a robot through dynamic scaling)."""
   name: str
   folder: pathlib.Path
   mjcf: pathlib.Path
+  figures: pathlib.Path
   leg_length: float
   scaling_mass: float
+  # which sagittal joints the model simulates, which body carries the IMU
+  trunk_joint: bool
+  arms: bool
+  imu: str
   dt: float
   engine: str               # rigid-body terms: "planar" (default) or "mjx" (physics.py)
   init_duration: float
-  blend_duration: float
-  perturbation_speed: float
   # gait state machine (MODEL §5)
   stance_threshold: float
   min_stance: float
@@ -131,10 +146,6 @@ class RobotConfig:
   reference_duration: float
   speed_sigma: float
   v_margin: float
-  cot_sigma: float
-  # falling
-  fall_min_hip_height: float
-  fall_max_pitch: float
   x_ref_end_bounds: tuple[float, float]
   # contact (MODEL §9)
   k_z: float
@@ -146,28 +157,13 @@ class RobotConfig:
   points_x: tuple[float, ...]
   points_y: tuple[float, ...]
   sole_z: float
-  # poses and controllers
+  # standing pose, actuators, hardware figures
   init_pose: dict
-  init_kp: dict
-  init_kd: dict
-  init_com_kp: float
-  init_com_kd: float
-  init_support: float
-  init_ramp: float
-  trunk_ref: float
-  trunk_kp: float
-  trunk_kd: float
-  elbow_ref: float
-  shoulder_gain: float
-  arm_kp: float
-  arm_kd: float
-  limit_stiffness: float
-  limit_damping: float
-  joint_limits: dict
-  actuator_kind: str
-  bemf_compensation: bool
   actuator_types: dict
   actuator_of_joint: dict
+  bemf_compensation: bool
+  armature: dict            # joint kind -> kg m^2 (robot data or the scaled default)
+  overrides: dict           # "section.name" -> value replacing a controller.toml entry
 
 
 def resolve_robot_dir(robot: str | pathlib.Path) -> pathlib.Path:
@@ -195,6 +191,7 @@ def _load_toml(path: pathlib.Path) -> dict:
 
 
 ENGINES = ("planar", "mjx")
+POSE_JOINTS = ("hip", "knee", "trunk", "shoulder", "elbow")
 
 
 def _engine(sim: _Reader) -> str:
@@ -204,53 +201,77 @@ def _engine(sim: _Reader) -> str:
   return value
 
 
-def load_robot_config(robot: str | pathlib.Path) -> RobotConfig:
+def _actuator_type(t: _Reader) -> ActuatorType:
+  kind = t.string("kind")
+  if kind not in ACTUATOR_KINDS:
+    t._fail("kind", f"must be one of {', '.join(ACTUATOR_KINDS)}, got {kind!r}")
+  opt = lambda key: t.number(key, positive=True) if t.has(key) else None
+  if kind == "torque":
+    return ActuatorType(kind=kind, torque_limit=opt("torque_limit"))
+  common = dict(kind=kind, k_over_R=t.number("k_over_R", positive=True),
+                bemf=t.number("bemf", nonneg=True), voltage=opt("voltage"),
+                torque_limit=opt("torque_limit"))
+  if kind == "dc":
+    return ActuatorType(**common)
+  return ActuatorType(**common, J_m=t.number("J_m", positive=True), K_s=t.number("K_s", positive=True),
+                      D_s=t.number("D_s", nonneg=True))
+
+
+def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -> RobotConfig:
+  """robot.toml of a robot folder, checked; require_mjcf=False for the generator that writes it."""
   folder = resolve_robot_dir(robot)
   path = folder / "robot.toml"
   r = _Reader(_load_toml(path), str(path))
-  rob, sim, gait, fit, fall = r.sub("robot"), r.sub("sim"), r.sub("gait"), r.sub("fitness"), r.sub("fall")
-  contact, pose, init, ub, lim, act = (r.sub("contact"), r.sub("init_pose"), r.sub("initiation"),
-                                       r.sub("upper_body"), r.sub("joint_limits"), r.sub("actuators"))
+  rob, model, sim, gait, fit = r.sub("robot"), r.sub("model"), r.sub("sim"), r.sub("gait"), r.sub("fitness")
+  contact, pose, act = r.sub("contact"), r.sub("init_pose"), r.sub("actuators")
   mjcf = folder / rob.string("mjcf")
-  if not mjcf.is_file():
-    raise ConfigError(f"{path} [robot]: mjcf: file {mjcf} does not exist")
+  if require_mjcf and not mjcf.is_file():
+    raise ConfigError(f"{path} [robot]: mjcf: file {mjcf} does not exist "
+                      f"(write it with: python -m jaxwalk.mjcf {folder})")
+  figures = folder / rob.string("figures")
+  if not require_mjcf and not figures.is_file():
+    raise ConfigError(f"{path} [robot]: figures: file {figures} does not exist")
   dt = sim.number("dt", positive=True)
   if dt > 0.005:
     raise ConfigError(f"{path} [sim]: dt: {dt} s is too coarse for the contact model (at most 0.005)")
+  trunk_joint, arms = model.boolean("trunk_joint"), model.boolean("arms")
+  imu = model.string("imu")
+  if imu not in ("pelvis", "torso") or (imu == "torso" and not trunk_joint):
+    model._fail("imu", f"must be 'pelvis'{' or torso' if trunk_joint else ''}, got {imu!r}")
 
   types = {}
   tt = act.sub("types")
   for name in tt.table:
-    t = tt.sub(name)
-    types[name] = SeaType(
-        J_m=t.number("J_m", positive=True), k_over_R=t.number("k_over_R", positive=True),
-        bemf=t.number("bemf", nonneg=True), K_s=t.number("K_s", positive=True),
-        D_s=t.number("D_s", nonneg=True), bandwidth_hz=t.number("bandwidth_hz", positive=True),
-        damping_ratio=t.number("damping_ratio", positive=True))
+    types[name] = _actuator_type(tt.sub(name))
+  needed = list(LEG_JOINTS) + (["trunk"] if trunk_joint else []) + (list(ARM_JOINTS) if arms else [])
   joint_types = {}
   jt = act.sub("joints")
-  for j in ACTUATED_JOINTS:
+  for j in needed:
     name = jt.string(j)
     if name not in types:
       raise ConfigError(f"{path} [actuators.joints]: {j}: unknown actuator type {name!r} "
                         f"(defined: {', '.join(types) or 'none'})")
     joint_types[j] = name
-  kind = act.string("kind")
-  if kind != "sea":
-    raise ConfigError(f"{path} [actuators]: kind: only 'sea' joints are wired into the rollout, got {kind!r}")
-
-  limits = {j: lim.interval(j) for j in ACTUATED_JOINTS}
-  x_ref = r.sub("open_parameters").interval("x_ref_end")
-  points_x = contact.numbers("points_x")
-  points_y = contact.numbers("points_y")
+  armature = {}
+  if r.has("armature"):
+    arm = r.sub("armature")
+    armature = {k: arm.number(k, nonneg=True) for k in arm.table}
+  overrides = {}
+  if r.has("overrides"):
+    ov = r.sub("overrides")
+    for section in ov.table:
+      sub = ov.sub(section)
+      for key in sub.table:
+        overrides[f"{section}.{key}"] = sub.number(key)
+  init_pose = {k: pose.number(k) for k in POSE_JOINTS
+               if k in ("hip", "knee") or (k == "trunk" and trunk_joint) or (k in ARM_JOINTS and arms)}
 
   return RobotConfig(
-      name=rob.string("name"), folder=folder, mjcf=mjcf,
+      name=rob.string("name"), folder=folder, mjcf=mjcf, figures=figures,
       leg_length=rob.number("leg_length", positive=True),
       scaling_mass=rob.number("scaling_mass", positive=True),
+      trunk_joint=trunk_joint, arms=arms, imu=imu,
       dt=dt, engine=_engine(sim), init_duration=sim.number("init_duration", positive=True),
-      blend_duration=sim.number("blend_duration", positive=True),
-      perturbation_speed=sim.number("perturbation_speed", nonneg=True),
       stance_threshold=gait.number("stance_threshold", positive=True),
       min_stance=gait.number("min_stance", nonneg=True),
       min_swing=gait.number("min_swing", nonneg=True),
@@ -260,31 +281,33 @@ def load_robot_config(robot: str | pathlib.Path) -> RobotConfig:
       reference_duration=fit.number("reference_duration", positive=True),
       speed_sigma=fit.number("speed_sigma", positive=True),
       v_margin=fit.number("v_margin", positive=True),
-      cot_sigma=fit.number("cot_sigma", positive=True),
-      fall_min_hip_height=fall.number("min_hip_height", positive=True),
-      fall_max_pitch=fall.number("max_pitch", positive=True),
-      x_ref_end_bounds=x_ref,
+      x_ref_end_bounds=r.sub("open_parameters").interval("x_ref_end"),
       k_z=contact.number("k_z", positive=True), d_z=contact.number("d_z", nonneg=True),
       k_xy=contact.number("k_xy", positive=True), d_xy=contact.number("d_xy", nonneg=True),
       mu=contact.number("mu", positive=True),
       stiction_speed=contact.number("stiction_speed", positive=True),
-      points_x=points_x, points_y=points_y, sole_z=contact.number("sole_z"),
-      init_pose={k: pose.number(k) for k in ("hip", "knee", "trunk", "shoulder", "elbow")},
-      init_kp=init.per_joint("kp", ("hip", "knee"), positive=True),
-      init_kd=init.per_joint("kd", ("hip", "knee"), nonneg=True),
-      init_com_kp=init.number("com_kp", nonneg=True),
-      init_com_kd=init.number("com_kd", nonneg=True),
-      init_support=init.number("support", positive=True),
-      init_ramp=init.number("ramp", positive=True),
-      trunk_ref=ub.number("trunk_ref"), trunk_kp=ub.number("trunk_kp", positive=True),
-      trunk_kd=ub.number("trunk_kd", nonneg=True), elbow_ref=ub.number("elbow_ref"),
-      shoulder_gain=ub.number("shoulder_gain"), arm_kp=ub.number("arm_kp", nonneg=True),
-      arm_kd=ub.number("arm_kd", nonneg=True),
-      limit_stiffness=lim.number("stiffness", nonneg=True),
-      limit_damping=lim.number("damping", nonneg=True),
-      joint_limits=limits, actuator_kind=kind,
-      bemf_compensation=act.boolean("bemf_compensation"),
-      actuator_types=types, actuator_of_joint=joint_types)
+      points_x=contact.numbers("points_x"), points_y=contact.numbers("points_y"),
+      sole_z=contact.number("sole_z"),
+      init_pose=init_pose, actuator_types=types, actuator_of_joint=joint_types,
+      bemf_compensation=act.boolean("bemf_compensation"), armature=armature, overrides=overrides)
+
+
+CONTROLLER_KINDS = ("dimensionless", "angle", "time", "frequency", "speed", "torque", "rot_stiffness",
+                    "rot_damping", "torque_per_length", "torque_per_speed", "inertia", "length")
+
+
+def load_controller_table(path: pathlib.Path = PACKAGE_DATA / "controller.toml") -> dict:
+  """{"section.name": (human value, kind)} of jaxwalk/data/controller.toml."""
+  raw = _load_toml(path)
+  out = {}
+  for section, entries in raw.items():
+    for key, entry in entries.items():
+      if (not isinstance(entry, list) or len(entry) != 2 or isinstance(entry[0], bool)
+          or not isinstance(entry[0], (int, float)) or entry[1] not in CONTROLLER_KINDS):
+        raise ConfigError(f"{path}: {section}.{key}: expected [value, kind] with kind one of "
+                          f"{', '.join(CONTROLLER_KINDS)}")
+      out[f"{section}.{key}"] = (float(entry[0]), entry[1])
+  return out
 
 
 @dataclasses.dataclass(frozen=True)

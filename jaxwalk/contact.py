@@ -39,29 +39,40 @@ class ContactForces(NamedTuple):
   cz: jax.Array       # (P,) -dfz/dzdot [N s/m], >= 0
 
 
-class Obstacles(NamedTuple):
-  """Smooth bumps on flat ground: h(x) = sum height * (1 + cos(pi (x - center)/half_width))/2."""
-  center: jax.Array      # (K,) [m]
-  half_width: jax.Array  # (K,) [m]
-  height: jax.Array      # (K,) [m]
+class Ground(NamedTuple):
+  """The ground's height h(x) = slope x + a row of smooth bumps (each a raised cosine of
+  `height` and `half_width`, one every `period` metres from `phase`; none when height is
+  0).  Scalars, or arrays of one shape for a batch of grounds.  The contact spring stays
+  vertical, so a slope is the approximation of a small incline (a few percent)."""
+  slope: jax.Array
+  height: jax.Array       # [m]
+  half_width: jax.Array   # [m]
+  period: jax.Array       # [m]
+  phase: jax.Array        # [m] x of the first bump's top
 
 
-def flat_ground() -> Obstacles:
-  z = jnp.zeros((0,), jnp.float32)
-  return Obstacles(z, z, z)
+def flat_ground() -> Ground:
+  z = jnp.float32(0.0)
+  return Ground(slope=z, height=z, half_width=jnp.float32(0.05), period=jnp.float32(1.0), phase=z)
+
+
+def bumps(height, half_width, period, phase=0.0, slope=0.0) -> Ground:
+  f = lambda v: jnp.asarray(v, jnp.float32)
+  return Ground(slope=f(slope), height=f(height), half_width=f(half_width), period=f(period),
+                phase=f(phase))
 
 
 def flat_ground_height(x):
   return jnp.zeros_like(x)
 
 
-def ground_height(x, g: Obstacles):
-  """Ground height at positions x (any shape); 0 on flat ground."""
-  if g.center.shape[0] == 0:
-    return jnp.zeros_like(x)
-  u = (x[..., None] - g.center) / g.half_width
+def ground_height(x, g: Ground):
+  """Ground height at positions x (any shape)."""
+  period = jnp.maximum(g.period, 1e-6)
+  d = x - g.phase - period * jnp.round((x - g.phase) / period)     # offset from the nearest top
+  u = d / jnp.maximum(g.half_width, 1e-6)
   bump = jnp.where(jnp.abs(u) < 1.0, 0.5 * (1.0 + jnp.cos(jnp.pi * u)), 0.0)
-  return jnp.sum(g.height * bump, axis=-1)
+  return g.slope * x + g.height * bump
 
 
 def init(shape) -> ContactState:

@@ -26,10 +26,11 @@ class FitnessParams(NamedTuple):
   cot_sigma: float        # [J/(m kg)]
 
 
-def params_for(cfg, duration: float) -> FitnessParams:
+def params_for(robot, duration: float) -> FitnessParams:
   """The robot's fitness figures for a rollout of `duration` seconds."""
+  cfg = robot.cfg
   return FitnessParams(d_min=cfg.d_min * duration / cfg.reference_duration, duration=duration,
-                       speed_sigma=cfg.speed_sigma, v_margin=cfg.v_margin, cot_sigma=cfg.cot_sigma)
+                       speed_sigma=cfg.speed_sigma, v_margin=cfg.v_margin, cot_sigma=robot.cot_sigma)
 
 
 def gaussian_score(x, sigma):

@@ -33,7 +33,7 @@ from evosax.algorithms import CMA_ES
 
 from jaxwalk import rollout as rollout_mod
 from jaxwalk import sharding
-from jaxwalk.contact import Obstacles, flat_ground
+from jaxwalk.contact import Ground, bumps, flat_ground
 from jaxwalk.robot import Robot
 
 
@@ -56,8 +56,10 @@ class OptimizerConfig:
   init_params: tuple = ()       # the resolved start (20 values), filled by the CLI
   bound_penalty: float = 100.0
   reevaluations: int = 3
-  perturb: bool = True          # each rollout starts with a random push (robot.toml's
-                                # perturbation_speed), so fragile gaits do not survive
+  perturb: bool = True          # each rollout starts with a random push (controller.toml's
+                                # search.perturbation_speed), so fragile gaits do not survive
+  obstacles: bool = True        # search over a row of small bumps (thesis 5.1: obstacles near
+                                # the stance foot, for foot clearance), a new row each generation
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
@@ -93,7 +95,7 @@ class GenerationStats(NamedTuple):
 class Optimizer:
   """Static pieces: the robot, the strategy and the compiled generation."""
 
-  def __init__(self, robot: Robot, cfg: OptimizerConfig, ground: Obstacles | None = None,
+  def __init__(self, robot: Robot, cfg: OptimizerConfig, ground: Ground | None = None,
                devices: int | None = None):
     """devices: how many of the visible devices the batch is spread over (default all, or
     $JAXWALK_DEVICES); not part of the run's identity."""
@@ -167,7 +169,7 @@ class Optimizer:
     pop, es_state = jax.vmap(lambda k, st: self.es.ask(k, st, self.es_params))(k_ask, s.es)
     u = jnp.clip(pop, 0.0, 1.0)                                       # (R, P, 20)
     x = self.to_params(u).reshape(R * P, -1)
-    sigma = self.robot.cfg.perturbation_speed if self.cfg.perturb else 0.0
+    sigma = self.robot.perturbation_speed if self.cfg.perturb else 0.0
     push = sigma * jax.vmap(lambda k: jax.random.normal(k, (P,)))(k_push).reshape(R * P)
     return pop, u, x, push, es_state, key, k_tell
 
@@ -200,10 +202,21 @@ class Optimizer:
                    best_fitness=best_fitness)
     return new, stats
 
+  def search_ground(self, s: OptState) -> Ground:
+    """The ground of this generation's search: flat, or (cfg.obstacles) controller.toml's
+    row of small bumps at a phase drawn from the generation's key."""
+    if not self.cfg.obstacles:
+      return self.ground
+    g = self.robot.gains
+    period = g["search.bump_period"]
+    key = jax.random.fold_in(s.key[0], s.generation)
+    phase = period * jax.random.uniform(key, (), jnp.float32)
+    return bumps(g["search.bump_height"], g["search.bump_half_width"], period, phase)
+
   def _generation_impl(self, s: OptState):
     asked = self._ask(s)
     _, _, x, push, *_ = asked
-    states = self._simulate(x, self.ground, push)
+    states = self._simulate(x, self.search_ground(s), push)
     return self._tell(s, asked, states)
 
   def generation(self, s: OptState):
@@ -266,7 +279,7 @@ class Optimizer:
     """The initial pushes of the `reevaluations` noisy walks of a best solution: the ones
     rollout.rollout_batch draws from PRNGKey(seed)."""
     key = jax.random.PRNGKey(seed)
-    return np.asarray(self.robot.cfg.perturbation_speed
+    return np.asarray(self.robot.perturbation_speed
                       * jax.random.normal(key, (self.cfg.reevaluations,), jnp.float32))
 
   def select(self, s: OptState, seeds) -> list[dict]:

@@ -1,27 +1,29 @@
-"""A robot, loaded once: its config, MJCF, scaled muscles and every index the step needs.
+"""A robot, loaded once: its config, MJCF, scaled muscles, gains and every index the step needs.
 
-`load_robot("coman")` reads robots/coman/robot.toml and coman.xml, scales the human
-muscles (scaling.py), designs the SEA controller gains (actuator.py), places the robot on
-the ground in its standing pose and resolves joint and site names to index arrays.
-Everything here is static: jitted code only indexes into it.
+`load_robot("coman")` reads robots/coman/robot.toml and its MJCF (written by jaxwalk.mjcf
+from the folder's figures), scales the human muscles and the human-scale controller
+constants of jaxwalk/data/controller.toml to the robot (scaling.py, MODEL.md §2), designs
+the low-level SEA controllers (actuator.py), places the robot on the ground in its
+standing pose and resolves joint, body and site names to index arrays.  The code holds no
+robot's name or number: which sagittal joints exist (a trunk joint, arms), the actuator of
+every joint and every figure come from the robot folder.  Everything here is static:
+jitted code only indexes into it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import pathlib
+import types
 
-import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from mujoco import mjx
 
 from jaxwalk import actuator, geometry, initiation, physics, scaling
-from jaxwalk.config import (ACTUATED_JOINTS, ConfigError, HumanModel, RobotConfig,
-                            load_human_model, load_robot_config)
+from jaxwalk.config import (ARM_JOINTS, ConfigError, HumanModel, RobotConfig,
+                            load_controller_table, load_human_model, load_robot_config)
 from jaxwalk.contact import ContactParams
 from jaxwalk.fall import FallParams
 from jaxwalk.gait_state import GaitParams
@@ -30,10 +32,32 @@ from jaxwalk.params import ParamSpace, space
 from jaxwalk.reflex import ReflexConstants
 
 GRAVITY = 9.81
-# Actuated joints in the order of every per-actuator array.
-ACTUATORS = ("hip_L", "knee_L", "ankle_L", "hip_R", "knee_R", "ankle_R", "trunk",
-             "shoulder_L", "elbow_L", "shoulder_R", "elbow_R")
 ROOT_JOINTS = ("root_x", "root_z", "root_pitch")
+LEG_ACTUATORS = ("hip_L", "knee_L", "ankle_L", "hip_R", "knee_R", "ankle_R")
+_NO_VOLTAGE = 1e9   # an actuator without a supply voltage never saturates
+
+
+def actuated_joints(cfg: RobotConfig) -> tuple:
+  """Actuated joints in the order of every per-actuator array: the legs, the trunk if the
+  model has one, then each arm's shoulder and elbow if it has arms."""
+  arms = tuple(f"{j}_{s}" for s in "LR" for j in ARM_JOINTS) if cfg.arms else ()
+  return LEG_ACTUATORS + (("trunk",) if cfg.trunk_joint else ()) + arms
+
+
+def muscle_joints(cfg: RobotConfig) -> tuple:
+  """Joints the muscles span, in the order of the geometry tables."""
+  return LEG_ACTUATORS + (tuple(f"{j}_{s}" for s in "LR" for j in ARM_JOINTS) if cfg.arms else ())
+
+
+def muscle_names(cfg: RobotConfig) -> tuple:
+  """7 leg muscles of L, of R, then (with arms) 4 arm muscles of L, of R."""
+  legs = tuple(f"{m}_{s}" for s in "LR" for m in geometry.LEG_MUSCLES)
+  return legs + (tuple(f"{m}_{s}" for s in "LR" for m in geometry.ARM_MUSCLES) if cfg.arms else ())
+
+
+class UpperBody(dict):
+  """Scaled trunk and arm constants (controller.toml [trunk], [arms])."""
+  __getattr__ = dict.__getitem__
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -41,20 +65,33 @@ class Robot:
   cfg: RobotConfig
   human: HumanModel
   ratios: scaling.Ratios
+  gains: types.MappingProxyType   # "section.name" -> robot-scale controller constant
   mj_model: mujoco.MjModel
   physics: physics.PhysicsModel
   space: ParamSpace
   qpos0: np.ndarray           # standing pose on the ground
   dof: dict                   # joint name -> dof (= qpos) index
-  act_dof: np.ndarray         # (11,) dofs of ACTUATORS
-  dof_actuator: np.ndarray    # (nv,) index into ACTUATORS of each dof, -1 if unactuated
+  actuators: tuple            # actuated joint names (actuated_joints)
+  act_dof: np.ndarray         # (A,) dofs of the actuators
+  dof_actuator: np.ndarray    # (nv,) index into actuators of each dof, -1 if unactuated
+  act_kinds: tuple            # (A,) "sea", "dc" or "torque"
+  sea_index: np.ndarray       # actuators driven by SEAs, in actuator order
+  dc_index: np.ndarray
+  torque_index: np.ndarray
+  torque_limit: np.ndarray    # (A,) [Nm]
+  muscle_names: tuple
+  muscle_dof: np.ndarray      # (J,) dofs of the muscle joints
   agonist_pairs: np.ndarray   # (2, 3, 2) geometry pair of each leg joint's initiation agonists
-  muscle_dof: np.ndarray      # (10,) dofs of geometry.MUSCLE_JOINTS
-  muscles: MuscleParams       # (22,) scaled, in geometry.MUSCLES order
+  imu_dofs: tuple             # ((dof, sign), ...): the IMU body's pitch = sum sign * q
+  muscles: MuscleParams       # (M,) scaled, in muscle_names order
   geometry: geometry.Geometry
   hill: HillConstants
-  sea: actuator.SeaParams     # (11,)
-  limits: np.ndarray          # (11, 2) soft joint limits
+  sea: actuator.SeaParams     # (n_sea,)
+  dc: actuator.DcParams       # (n_dc,)
+  limits: np.ndarray          # (A, 2) the hardware's joint ranges (soft limits beyond)
+  limit_stiffness: float
+  limit_damping: float
+  upper: UpperBody
   gait: GaitParams
   reflex: ReflexConstants
   contact: ContactParams
@@ -63,6 +100,8 @@ class Robot:
   delays: np.ndarray          # (n_signals,) steps, see walker.sensor_delays
   delay_length: int
   tau_activation: float       # [s], scaled
+  perturbation_speed: float   # [m/s] sd of a search rollout's initial push
+  cot_sigma: float
   mass: float                 # [kg], from the MJCF
   weight: float               # [N]
   dt: float
@@ -71,44 +110,57 @@ class Robot:
   def name(self) -> str:
     return self.cfg.name
 
+  @property
+  def has_trunk(self) -> bool:
+    return self.cfg.trunk_joint
+
+  @property
+  def has_arms(self) -> bool:
+    return self.cfg.arms
+
   def steps(self, seconds: float) -> int:
     return int(round(seconds / self.dt))
 
 
-def _standing_pose(m: mujoco.MjModel, cfg: RobotConfig, dof: dict) -> np.ndarray:
-  """qpos of the standing pose with the soles on the ground."""
-  pose = cfg.init_pose
-  hip, knee = pose["hip"], pose["knee"]
+def _standing_pose(m: mujoco.MjModel, cfg: RobotConfig, dof: dict, foot_bodies) -> np.ndarray:
+  """qpos of the standing pose: robot.toml's joint angles, each ankle chosen so its foot
+  is level, the soles on the ground at the static penetration of double stance."""
   q = np.zeros(m.nq)
   for side in "LR":
-    q[dof[f"hip_{side}"]] = hip
-    q[dof[f"knee_{side}"]] = knee
-    q[dof[f"ankle_{side}"]] = -(hip + knee)   # sole flat with the pelvis upright
-    q[dof[f"shoulder_{side}"]] = pose["shoulder"]
-    q[dof[f"elbow_{side}"]] = pose["elbow"]
-  q[dof["trunk"]] = pose["trunk"]
+    for joint, value in cfg.init_pose.items():
+      name = joint if joint == "trunk" else f"{joint}_{side}"
+      q[dof[name]] = value
   d = mujoco.MjData(m)
+  for side, foot in zip("LR", foot_bodies):
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    angle = np.arctan2(d.xmat[foot][2], d.xmat[foot][0])   # rotation about y (xmat[0, 2], [0, 0])
+    j = m.joint(f"ankle_{side}").id
+    q[dof[f"ankle_{side}"]] = -angle / np.sign(m.jnt_axis[j][1])
   d.qpos[:] = q
-  mujoco.mj_forward(m, d)
+  mujoco.mj_kinematics(m, d)
   sites = [i for i in range(m.nsite) if m.site(i).name.startswith("contact_")]
   lowest = min(d.site_xpos[i][2] for i in sites)
-  # Start at the static penetration of double stance so the first steps see no drop.
   sink = m.body_subtreemass[1] * GRAVITY / (cfg.k_z * len(sites))
-  q[dof["root_z"]] = -lowest - sink
-  d.qpos[:] = q
-  mujoco.mj_forward(m, d)
+  q[dof["root_z"]] -= lowest + sink
   return q
 
 
-def _check_model(m: mujoco.MjModel, path: pathlib.Path, cfg: RobotConfig):
+def _check_model(m: mujoco.MjModel, path: pathlib.Path, cfg: RobotConfig, acts: tuple):
   names = [m.joint(i).name for i in range(m.njnt)]
-  needed = list(ROOT_JOINTS) + list(ACTUATORS)
+  needed = list(ROOT_JOINTS) + list(acts)
   missing = [n for n in needed if n not in names]
   if missing:
-    raise ConfigError(f"{path}: missing joints {', '.join(missing)}")
+    raise ConfigError(f"{path}: missing joints {', '.join(missing)} (robot.toml [model] asks for "
+                      f"trunk_joint = {str(cfg.trunk_joint).lower()}, arms = {str(cfg.arms).lower()}; "
+                      f"regenerate it with python -m jaxwalk.mjcf {cfg.folder})")
   extra = [n for n in names if n not in needed]
   if extra:
-    raise ConfigError(f"{path}: unexpected joints {', '.join(extra)} (the model is planar)")
+    raise ConfigError(f"{path}: unexpected joints {', '.join(extra)} (the model is planar; "
+                      f"robot.toml [model] asks for none of them)")
+  for body in ("pelvis", "foot_L", "foot_R") + (("torso",) if cfg.trunk_joint else ()):
+    if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body) < 0:
+      raise ConfigError(f"{path}: no body named {body!r}")
   for i in range(m.njnt):
     if int(m.jnt_type[i]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
       raise ConfigError(f"{path}: joint {m.joint(i).name} must be a hinge or slide")
@@ -120,6 +172,50 @@ def _check_model(m: mujoco.MjModel, path: pathlib.Path, cfg: RobotConfig):
     raise ConfigError(f"{path}: timestep {m.opt.timestep} differs from robot.toml dt {cfg.dt}")
 
 
+def _kind_of(joint: str) -> str:
+  return joint.split("_")[0]
+
+
+def _actuators(cfg: RobotConfig, acts: tuple, gains: dict, r: scaling.Ratios):
+  """Per actuator its type; SEA and DC parameter arrays; the torque limits."""
+  f32 = lambda a: jnp.asarray(np.asarray(a, np.float64), jnp.float32)
+  kinds, limit, sea, dc = [], [], {k: [] for k in actuator.SeaParams._fields}, \
+      {k: [] for k in actuator.DcParams._fields}
+  comp = 1.0 if cfg.bemf_compensation else 0.0
+  for name in acts:
+    kind = _kind_of(name)
+    t = cfg.actuator_types[cfg.actuator_of_joint[kind]]
+    kinds.append(t.kind)
+    limit.append(t.torque_limit if t.torque_limit is not None else gains[f"torque_limit.{kind}"])
+    v_max = t.voltage if t.voltage is not None else _NO_VOLTAGE
+    if t.kind == "sea":
+      band = gains["actuators." + ("arm" if kind in ARM_JOINTS else kind if kind == "trunk" else "leg")
+                   + "_bandwidth"]
+      kp, kd = actuator.design_gains(t.J_m, t.k_over_R, t.bemf, t.K_s, t.D_s, band,
+                                     gains["actuators.damping_ratio"], cfg.bemf_compensation)
+      for k, v in (("J_m", t.J_m), ("k_over_R", t.k_over_R), ("bemf", t.bemf), ("K_s", t.K_s),
+                   ("D_s", t.D_s), ("kp", kp), ("kd", kd), ("compensate", comp), ("v_max", v_max)):
+        sea[k].append(v)
+    elif t.kind == "dc":
+      for k, v in (("k_over_R", t.k_over_R), ("bemf", t.bemf), ("compensate", comp), ("v_max", v_max)):
+        dc[k].append(v)
+  index = lambda k: np.array([i for i, kk in enumerate(kinds) if kk == k], np.int32)
+  return (tuple(kinds), index("sea"), index("dc"), index("torque"), np.array(limit),
+          actuator.SeaParams(**{k: f32(v) for k, v in sea.items()}),
+          actuator.DcParams(**{k: f32(v) for k, v in dc.items()}))
+
+
+def _imu_dofs(pm: physics.PhysicsModel, m: mujoco.MjModel, body: int) -> tuple:
+  """The hinge dofs whose angles sum to the body's pitch, with their signs."""
+  out, b = [], body
+  while b > 0:
+    for d in pm.planar.bodies[b].dofs:
+      if pm.planar.dofs[d].hinge:
+        out.append((d, pm.planar.dofs[d].sign))
+    b = int(m.body_parentid[b])
+  return tuple(reversed(out))
+
+
 @functools.lru_cache(maxsize=None)
 def _load(folder: str) -> Robot:
   cfg = load_robot_config(folder)
@@ -128,16 +224,24 @@ def _load(folder: str) -> Robot:
     m = mujoco.MjModel.from_xml_path(str(cfg.mjcf))
   except ValueError as e:
     raise ConfigError(f"{cfg.mjcf}: MuJoCo cannot load it ({str(e).splitlines()[0]})") from None
-  _check_model(m, cfg.mjcf, cfg)
+  acts = actuated_joints(cfg)
+  _check_model(m, cfg.mjcf, cfg, acts)
   dof = {m.joint(i).name: int(m.jnt_dofadr[i]) for i in range(m.njnt)}
-  qpos0 = _standing_pose(m, cfg, dof)
+  feet = [m.body(f"foot_{side}").id for side in "LR"]
+  qpos0 = _standing_pose(m, cfg, dof, feet)
   mass = float(m.body_subtreemass[1])
   r = scaling.ratios(cfg.leg_length, cfg.scaling_mass, human)
   tscale = r.time if human.scale_time else 1.0
+  try:
+    gains = scaling.controller_gains(load_controller_table(), r, cfg.overrides)
+  except ValueError as e:
+    raise ConfigError(f"{cfg.folder / 'robot.toml'} [overrides]: {e}") from None
 
-  # Muscles in geometry.MUSCLES order, scaled (MODEL §2).
+  # Muscles in muscle_names order, scaled (MODEL §2).
+  names = muscle_names(cfg)
+  joints = muscle_joints(cfg)
   scaled = {k: scaling.scale_muscle(v, r) for k, v in human.muscles.items()}
-  kinds = [n.rsplit("_", 1)[0] for n in geometry.MUSCLES]
+  kinds = [n.rsplit("_", 1)[0] for n in names]
   f32 = lambda a: jnp.asarray(np.asarray(a, np.float64), jnp.float32)
   muscles = MuscleParams(
       F_max=f32([scaled[k].F_max for k in kinds]),
@@ -146,27 +250,20 @@ def _load(folder: str) -> Robot:
       l_slack=f32([scaled[k].l_slack for k in kinds]),
       mass=f32([scaled[k].mass for k in kinds]),
       lam=f32([scaled[k].lam for k in kinds]))
+  geo = geometry.build(scaled, names, joints)
 
-  # SEA per actuated joint, with designed controller gains (actuator.design_gains).
-  cols = {k: [] for k in actuator.SeaParams._fields}
-  for name in ACTUATORS:
-    t = cfg.actuator_types[cfg.actuator_of_joint[name.split("_")[0]]]
-    kp, kd = actuator.design_gains(t.J_m, t.k_over_R, t.bemf, t.K_s, t.D_s, t.bandwidth_hz,
-                                   t.damping_ratio, cfg.bemf_compensation)
-    for k, v in (("J_m", t.J_m), ("k_over_R", t.k_over_R), ("bemf", t.bemf), ("K_s", t.K_s),
-                 ("D_s", t.D_s), ("kp", kp), ("kd", kd),
-                 ("compensate", 1.0 if cfg.bemf_compensation else 0.0)):
-      cols[k].append(v)
-  sea = actuator.SeaParams(**{k: f32(v) for k, v in cols.items()})
-  limits = np.array([cfg.joint_limits[n.split("_")[0]] for n in ACTUATORS])
+  act_kinds, sea_i, dc_i, torque_i, torque_limit, sea, dc = _actuators(cfg, acts, gains, r)
+  act_dof = np.array([dof[n] for n in acts])
+  dof_actuator = np.full(m.nv, -1, np.int32)
+  dof_actuator[act_dof] = np.arange(len(acts))
+  # The hardware's ranges, as the generator wrote them from the robot's figures.
+  limits = np.array([m.jnt_range[m.joint(n).id] for n in acts], np.float64)
+  unlimited = ~m.jnt_limited[[m.joint(n).id for n in acts]].astype(bool)
+  limits[unlimited] = (-np.pi, np.pi)
 
-  # Sole points of each foot in its body frame, as the MJCF's contact sites place them.
-  feet = [m.body(f"foot_{side}").id for side in "LR"]
-  soles = np.array([[(x, y, cfg.sole_z) for x in cfg.points_x for y in cfg.points_y]
-                    for _ in feet])
+  soles = np.array([[(x, y, cfg.sole_z) for x in cfg.points_x for y in cfg.points_y] for _ in feet])
   pm = physics.physics_model(cfg.mjcf, m, feet, soles, m.body("pelvis").id, cfg.engine)
-  if abs(pm.dt - cfg.dt) > 1e-12:
-    raise ConfigError(f"{cfg.mjcf}: timestep {pm.dt} differs from robot.toml dt {cfg.dt}")
+  imu_body = m.body("torso" if cfg.imu == "torso" else "pelvis").id
 
   dscale = r.time if cfg.scale_durations else 1.0
   gait = GaitParams(threshold=cfg.stance_threshold,
@@ -176,18 +273,14 @@ def _load(folder: str) -> Robot:
   weight = mass * GRAVITY
   from jaxwalk import walker  # the sensor layout lives with the step that fills it
   delays = walker.sensor_delays(human, tscale, cfg.dt)
+  g = gains
+  pose = qpos0[[dof["hip_L"], dof["knee_L"], dof["ankle_L"]]]
   init = initiation.InitiationParams(
-      pose=f32([cfg.init_pose["hip"], cfg.init_pose["knee"],
-                -(cfg.init_pose["hip"] + cfg.init_pose["knee"])]),
-      kp=f32([cfg.init_kp["hip"], cfg.init_kp["knee"]]),
-      kd=f32([cfg.init_kd["hip"], cfg.init_kd["knee"]]),
-      com_kp=cfg.init_com_kp, com_kd=cfg.init_com_kd, weight=weight,
-      heel=-min(cfg.points_x), toe=max(cfg.points_x), support=cfg.init_support,
-      ramp=cfg.init_ramp, duration=cfg.init_duration, blend=cfg.blend_duration)
-  act_dof = np.array([dof[n] for n in ACTUATORS])
-  dof_actuator = np.full(m.nv, -1, np.int32)
-  dof_actuator[act_dof] = np.arange(len(ACTUATORS))
-  geo = geometry.build(scaled)
+      pose=f32(pose), kp=f32([g["initiation.hip_kp"], g["initiation.knee_kp"]]),
+      kd=f32([g["initiation.hip_kd"], g["initiation.knee_kd"]]),
+      com_kp=g["initiation.com_kp"], com_kd=g["initiation.com_kd"], weight=weight,
+      heel=-min(cfg.points_x), toe=max(cfg.points_x), support=g["initiation.support"],
+      ramp=g["initiation.ramp"], duration=cfg.init_duration, blend=g["initiation.blend"])
   agonists = np.zeros((2, 3, 2), np.int32)   # pair of each initiation agonist (0 if none)
   n_leg = len(geometry.LEG_MUSCLES)
   for side in range(2):
@@ -195,19 +288,26 @@ def _load(folder: str) -> Robot:
       for a, idx in enumerate(pair):
         if idx >= 0:
           agonists[side, j, a] = geo.pair(side * n_leg + idx, side * 3 + j)
+  upper = UpperBody(trunk_kp=g["trunk.kp"], trunk_kd=g["trunk.kd"], trunk_ref=g["trunk.ref"],
+                    arm_kp=g["arms.kp"], lookahead=g["arms.lookahead"], arm_baseline=g["arms.baseline"],
+                    shoulder_gain=g["arms.shoulder_gain"], elbow_ref=g["arms.elbow_ref"])
   return Robot(
-      cfg=cfg, human=human, ratios=r, mj_model=m, physics=pm, space=space(cfg), qpos0=qpos0,
-      dof=dof, act_dof=act_dof, dof_actuator=dof_actuator, agonist_pairs=agonists,
-      muscle_dof=np.array([dof[n] for n in geometry.MUSCLE_JOINTS]),
-      muscles=muscles, geometry=geo,
+      cfg=cfg, human=human, ratios=r, gains=types.MappingProxyType(dict(gains)), mj_model=m,
+      physics=pm, space=space(cfg), qpos0=qpos0, dof=dof, actuators=acts, act_dof=act_dof,
+      dof_actuator=dof_actuator, act_kinds=act_kinds, sea_index=sea_i, dc_index=dc_i,
+      torque_index=torque_i, torque_limit=torque_limit, muscle_names=names,
+      muscle_dof=np.array([dof[n] for n in joints]), agonist_pairs=agonists,
+      imu_dofs=_imu_dofs(pm, m, imu_body), muscles=muscles, geometry=geo,
       hill=HillConstants(w=human.w, c=human.c, N=human.N, K=human.K, eps_ref=human.eps_ref),
-      sea=sea, limits=limits, gait=gait,
+      sea=sea, dc=dc, limits=limits, limit_stiffness=g["limits.stiffness"],
+      limit_damping=g["limits.damping"], upper=upper, gait=gait,
       reflex=ReflexConstants(s_min=human.s_min, s_max=human.s_max, k_phi=human.k_phi, weight=weight),
       contact=ContactParams(cfg.k_z, cfg.d_z, cfg.k_xy, cfg.d_xy, cfg.mu, cfg.stiction_speed),
-      fall=FallParams(min_hip_height=cfg.fall_min_hip_height * cfg.leg_length,
-                      max_pitch=cfg.fall_max_pitch, max_speed=100.0),
+      fall=FallParams(min_hip_height=g["fall.min_hip_height"] * cfg.leg_length,
+                      max_pitch=g["fall.max_pitch"], max_speed=100.0),
       init=init, delays=delays, delay_length=int(delays.max()) + 1,
-      tau_activation=human.tau_activation * tscale, mass=mass, weight=weight, dt=cfg.dt)
+      tau_activation=human.tau_activation * tscale, perturbation_speed=g["search.perturbation_speed"],
+      cot_sigma=g["fitness.cot_sigma"], mass=mass, weight=weight, dt=cfg.dt)
 
 
 def load_robot(robot: str | pathlib.Path) -> Robot:

@@ -20,15 +20,14 @@ import numpy as np
 
 from jaxwalk import fitness as fitness_mod
 from jaxwalk import walker
-from jaxwalk.contact import Obstacles, flat_ground
-from jaxwalk.geometry import MUSCLES
+from jaxwalk.contact import Ground, flat_ground
 from jaxwalk.params import as_reflex_params
-from jaxwalk.robot import ACTUATORS, Robot, load_robot
+from jaxwalk.robot import Robot, load_robot
 
 CHUNK = 500          # steps per early-stop check
 RECORD_EVERY = 10    # steps between trajectory samples
 METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
-           "stage", "steps", "fell")
+           "stage", "steps", "fell", "time_on_stop", "peak_stop_torque")
 _MIN_WALK = 0.1      # [m] walked after initiation below which no cost of transport exists
 
 
@@ -43,6 +42,8 @@ class Metrics(NamedTuple):
   fell: jax.Array
   walked_after_init: jax.Array
   diverged: jax.Array
+  stop_share: jax.Array        # (..., A) share of the walking time each joint spent on a stop
+  stop_peak: jax.Array         # (..., A) largest passive limit torque while walking [Nm]
 
 
 def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, has_target) -> Metrics:
@@ -55,12 +56,15 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
   speed = jnp.where(walk_time > 0.0, walked / jnp.maximum(walk_time, dt), 0.0)
   cot = s.energy / (robot.mass * jnp.maximum(walked, _MIN_WALK))
   fell = s.fell | s.diverged
-  fp = fitness_mod.params_for(robot.cfg, duration)
+  fp = fitness_mod.params_for(robot, duration)
   fit, stage = fitness_mod.staged_fitness(distance, time_walked, speed, cot, fell, fp,
                                           target_speed, has_target)
+  walking_steps = jnp.maximum(s.steps_alive - robot.steps(robot.init.duration), 1)
   return Metrics(distance=distance, time_walked=time_walked, average_speed=speed,
                  cost_of_transport=cot, fitness=fit, stage=stage, steps=s.steps_alive,
-                 fell=fell, walked_after_init=walked, diverged=s.diverged)
+                 fell=fell, walked_after_init=walked, diverged=s.diverged,
+                 stop_share=s.stop_steps / walking_steps[..., None].astype(jnp.float32),
+                 stop_peak=s.stop_peak)
 
 
 def _initial_states(robot: Robot, params, push):
@@ -71,21 +75,30 @@ def _initial_states(robot: Robot, params, push):
   return jax.vmap(one)(params, push)
 
 
-def _chunk(robot: Robot, n_steps: int, state, p, ground: Obstacles, k0):
+def _chunk(robot: Robot, n_steps: int, state, p, ground: Ground, k0):
   """CHUNK steps of one walk from step k0 (a walk that has ended stays frozen)."""
   body = lambda s, k: (walker.step(robot, p, s, ground, k, n_steps)[0], None)
   return jax.lax.scan(body, state, k0 + jnp.arange(CHUNK, dtype=jnp.int32))[0]
 
 
+def _ground_axis(ground: Ground):
+  """None for one ground shared by the batch, 0 for one ground per walk (fields (B,))."""
+  return 0 if jnp.ndim(ground.height) == 1 else None
+
+
 @functools.lru_cache(maxsize=None)
 def _simulate_fn(robot: Robot, n_steps: int):
-  """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended."""
+  """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
+
+  `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.
+  """
   n_chunks = -(-n_steps // CHUNK)
 
-  def run(params, ground: Obstacles, push):
+  def run(params, ground: Ground, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
-    chunk = lambda state, p, k0: _chunk(robot, n_steps, state, p, ground, k0)
+    chunk = lambda state, p, g, k0: _chunk(robot, n_steps, state, p, g, k0)
+    g_axis = _ground_axis(ground)
 
     def cond(c):
       states, i = c
@@ -94,7 +107,7 @@ def _simulate_fn(robot: Robot, n_steps: int):
     def loop(c):
       states, i = c
       # The step index is shared by the batch (in_axes None): see walker.step.
-      return jax.vmap(chunk, in_axes=(0, 0, None))(states, rp, i * CHUNK), i + 1
+      return jax.vmap(chunk, in_axes=(0, 0, g_axis, None))(states, rp, ground, i * CHUNK), i + 1
 
     states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     return states
@@ -107,7 +120,7 @@ def _record_fn(robot: Robot, n_steps: int, every: int):
   """jit(params (B, 20), ground, push (B,)) -> (final states, StepInfo every `every` steps)."""
   n_frames = -(-n_steps // every)
 
-  def run(params, ground: Obstacles, push):
+  def run(params, ground: Ground, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
 
@@ -130,7 +143,7 @@ def _as_robot(robot) -> Robot:
 def _pushes(robot: Robot, batch: int, key):
   if key is None:
     return jnp.zeros((batch,), jnp.float32)
-  return robot.cfg.perturbation_speed * jax.random.normal(key, (batch,), jnp.float32)
+  return robot.perturbation_speed * jax.random.normal(key, (batch,), jnp.float32)
 
 
 def _check_duration(robot: Robot, duration: float):
@@ -140,7 +153,7 @@ def _check_duration(robot: Robot, duration: float):
 
 
 def simulate(robot, params, *, duration: float = 60.0, key=None,
-             ground: Obstacles | None = None) -> walker.WalkerState:
+             ground: Ground | None = None) -> walker.WalkerState:
   """Final WalkerStates of B walks (params (B, 20)), for callers that need more than metrics."""
   robot = _as_robot(robot)
   _check_duration(robot, duration)
@@ -151,7 +164,7 @@ def simulate(robot, params, *, duration: float = 60.0, key=None,
 
 
 def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
-                  key=None, ground: Obstacles | None = None) -> Metrics:
+                  key=None, ground: Ground | None = None) -> Metrics:
   """B walks as one jitted call; params (B, 20).  Returns Metrics of (B,) arrays.
 
   Parameters are not checked against their bounds here (the optimizer maps its search box
@@ -164,7 +177,7 @@ def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
 
 
 def rollout(robot, params, *, target_speed=None, duration: float = 60.0, record: bool = False,
-            key=None, ground: Obstacles | None = None):
+            key=None, ground: Ground | None = None):
   """One walk.  Returns a dict of the metrics; with record=True also 'trajectory', a dict of
   numpy arrays sampled every RECORD_EVERY steps (see trajectory_dict)."""
   robot = _as_robot(robot)
@@ -181,17 +194,27 @@ def rollout(robot, params, *, target_speed=None, duration: float = 60.0, record:
   else:
     states, infos = _simulate_fn(robot, n)(params, ground, push), None
   m = metrics(robot, states, duration, target, has)
-  out = metrics_dict(m, 0)
+  out = metrics_dict(m, 0, robot)
   if record:
     out["trajectory"] = trajectory_dict(robot, infos, 0)
   return out
 
 
-def metrics_dict(m: Metrics, index: int | None = None) -> dict:
-  """Plain Python metrics of walk `index` (None for unbatched arrays)."""
+def metrics_dict(m: Metrics, index: int | None = None, robot: Robot | None = None) -> dict:
+  """Plain Python metrics of walk `index` (None for unbatched arrays).
+
+  time_on_stop is the largest share of the walking time (after initiation) any joint spent
+  beyond its hardware range, peak_stop_torque the largest passive limit torque; with the
+  robot given, `stops` names them per joint.
+  """
   pick = (lambda a: np.asarray(a)) if index is None else (lambda a: np.asarray(a)[index])
   walked = float(pick(m.walked_after_init))
   cot = float(pick(m.cost_of_transport))
+  share, peak = pick(m.stop_share), pick(m.stop_peak)
+  extra = {"time_on_stop": float(np.max(share)), "peak_stop_torque": float(np.max(peak))}
+  if robot is not None:
+    extra["stops"] = {j: {"share": round(float(a), 4), "peak_torque": round(float(b), 3)}
+                      for j, a, b in zip(robot.actuators, share, peak)}
   return {
       "distance": float(pick(m.distance)),
       "time_walked": float(pick(m.time_walked)),
@@ -202,6 +225,7 @@ def metrics_dict(m: Metrics, index: int | None = None) -> dict:
       "stage": int(pick(m.stage)),
       "steps": int(pick(m.steps)),
       "fell": bool(pick(m.fell)),
+      **extra,
   }
 
 
@@ -214,10 +238,10 @@ def trajectory_dict(robot: Robot, infos: walker.StepInfo, index: int = 0) -> dic
       "time": take(infos.time),
       "joint_names": names,
       "qpos": qpos, "qvel": qvel,
-      "actuators": list(ACTUATORS),
+      "actuators": list(robot.actuators), "limit_torque": take(infos.limit_torque),
       "torque": take(infos.torque), "torque_ref": take(infos.torque_ref),
       "foot_force": take(infos.foot_force),     # (T, 2 feet, (Fx, Fz))
-      "muscles": list(MUSCLES),
+      "muscles": list(robot.muscle_names),
       "stim": take(infos.stim), "act": take(infos.act), "muscle_force": take(infos.muscle_force),
       "metabolic_power": take(infos.metabolic_power),
       "stance": take(infos.stance), "com": take(infos.com),

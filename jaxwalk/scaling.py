@@ -42,3 +42,25 @@ def scale_muscle(spec: MuscleSpec, r: Ratios) -> MuscleSpec:
       spec, F_max=spec.F_max * r.force, v_max=spec.v_max * r.rate,
       l_opt=spec.l_opt * r.length, l_slack=spec.l_slack * r.length,
       mass=spec.mass * r.mass, joints=joints)
+
+
+def factor(kind: str, r: Ratios) -> float:
+  """The robot-over-human factor of a controller constant of this kind (controller.toml)."""
+  sqrt_l = math.sqrt(r.length)
+  return {
+      "dimensionless": 1.0, "angle": 1.0, "time": r.time, "frequency": 1.0 / r.time,
+      "speed": r.speed, "torque": r.torque, "rot_stiffness": r.torque,
+      "rot_damping": r.torque * sqrt_l, "torque_per_length": r.mass,
+      "torque_per_speed": r.mass * sqrt_l, "inertia": r.mass * r.length ** 2, "length": r.length,
+  }[kind]
+
+
+def controller_gains(table: dict, r: Ratios, overrides: dict | None = None) -> dict:
+  """{"section.name": robot value}: each human-scale entry times its kind's factor, except
+  where the robot's robot.toml overrides it (the override is already at robot scale)."""
+  overrides = overrides or {}
+  unknown = sorted(set(overrides) - set(table))
+  if unknown:
+    raise ValueError(f"unknown controller constants overridden: {', '.join(unknown)} "
+                     f"(known: {', '.join(sorted(table))})")
+  return {k: overrides.get(k, v * factor(kind, r)) for k, (v, kind) in table.items()}

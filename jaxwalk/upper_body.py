@@ -22,16 +22,17 @@ def shoulder_references(hip_l, hip_r, gain):
   return -gain * diff, gain * diff
 
 
-def arm_stimulations(q_arm, ref_arm, kp, s_min=0.01, s_max=1.0):
+def arm_stimulations(q_arm, ref_arm, kp, s_min=0.01, s_max=1.0, baseline=None):
   """Stimulations of [SET, SFL, EFL, EET] for one arm.
 
   q_arm, ref_arm: (shoulder, elbow) MuJoCo angles.  SET and EET pull their joint angle up
-  (+), SFL and EFL pull it down (-); each gets S_MIN plus kp times the tracking error in
-  its own direction.
+  (+), SFL and EFL pull it down (-); each gets a co-contraction baseline (S_MIN by default)
+  plus kp times the tracking error in its own direction.
   """
+  base = s_min if baseline is None else baseline
   e_sh = ref_arm[0] - q_arm[0]
   e_el = ref_arm[1] - q_arm[1]
-  up = lambda e: s_min + kp * jnp.maximum(e, 0.0)
-  down = lambda e: s_min + kp * jnp.maximum(-e, 0.0)
+  up = lambda e: base + kp * jnp.maximum(e, 0.0)
+  down = lambda e: base + kp * jnp.maximum(-e, 0.0)
   stim = jnp.stack([up(e_sh), down(e_sh), down(e_el), up(e_el)])
   return jnp.clip(stim, s_min, s_max)

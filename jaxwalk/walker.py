@@ -64,6 +64,8 @@ class WalkerState(NamedTuple):
   x_start: jax.Array       # COM x at t = 0 (absolute) [m]
   x_init_end: jax.Array    # COM x at the end of initiation [m]
   x_last: jax.Array        # COM x at the last alive step [m]
+  stop_steps: jax.Array    # (A,) int32 walking steps each joint spent beyond its range
+  stop_peak: jax.Array     # (A,) largest passive limit torque while walking [Nm]
 
 
 class StepInfo(NamedTuple):
@@ -71,12 +73,13 @@ class StepInfo(NamedTuple):
   time: jax.Array
   qpos: jax.Array           # (nq,), x absolute
   qvel: jax.Array
-  torque: jax.Array         # (11,) joint torques delivered by the actuators [Nm]
-  torque_ref: jax.Array     # (11,) references sent to the low-level controllers
+  torque: jax.Array         # (A,) joint torques delivered by the actuators [Nm]
+  torque_ref: jax.Array     # (A,) references sent to the low-level controllers
+  limit_torque: jax.Array   # (A,) passive joint-limit torques [Nm]
   foot_force: jax.Array     # (2, 2) per foot (Fx, Fz) [N]
-  stim: jax.Array           # (22,)
-  act: jax.Array            # (22,)
-  muscle_force: jax.Array   # (22,)
+  stim: jax.Array           # (M,)
+  act: jax.Array            # (M,)
+  muscle_force: jax.Array   # (M,)
   metabolic_power: jax.Array  # [W], all muscles
   stance: jax.Array         # (2,) bool
   com: jax.Array            # (3,) absolute x
@@ -95,15 +98,17 @@ def init(robot, params, qvel0=None) -> WalkerState:
   obs, _ = physics.observe(robot.physics, qpos, qvel, cstate, contact.flat_ground_height, robot.contact)
   _, l_mtu = _muscle_lengths(robot, qpos)
   mstate = muscle.init(l_mtu, robot.reflex.s_min, robot.muscles, robot.hill)
-  q_act = qpos[robot.act_dof]
-  sea = actuator.sea_init(q_act, jnp.zeros_like(q_act), robot.sea)
+  q_sea = qpos[robot.act_dof[robot.sea_index]]
+  sea = actuator.sea_init(q_sea, jnp.zeros_like(q_sea), robot.sea)
   sample = _sensor_sample(robot, qpos, qvel, mstate, l_mtu, obs.foot_load)
   x0 = obs.com[0]
+  n_act = len(robot.actuators)
   return WalkerState(
       qpos=qpos, qvel=qvel, sea=sea, muscle=mstate, contact=cstate, gait=gait_state.init(0),
       delay=delay.init(sample, robot.delay_length), x_shift=jnp.int32(0),
       alive=jnp.bool_(True), fell=jnp.bool_(False), diverged=jnp.bool_(False),
-      steps_alive=jnp.int32(0), energy=jnp.float32(0.0), x_start=x0, x_init_end=x0, x_last=x0)
+      steps_alive=jnp.int32(0), energy=jnp.float32(0.0), x_start=x0, x_init_end=x0, x_last=x0,
+      stop_steps=jnp.zeros((n_act,), jnp.int32), stop_peak=jnp.zeros((n_act,), jnp.float32))
 
 
 def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
@@ -113,13 +118,40 @@ def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
   f_norm = out.force / robot.muscles.F_max
   l_norm = mstate.l_ce / robot.muscles.l_opt
   knees = np.array([robot.dof["knee_L"], robot.dof["knee_R"]])
-  pitch = robot.dof["root_pitch"]
   legs = []
   for side in range(2):
     sl = slice(side * n, (side + 1) * n)
     legs += [f_norm[sl], l_norm[sl],
              jnp.stack([jnp.pi - qpos[knees[side]], -qvel[knees[side]], load[side]])]
-  return jnp.concatenate(legs + [jnp.stack([qpos[pitch], qvel[pitch]])])
+  # theta: the pitch of the body that carries the IMU (MODEL §5), and its rate.
+  theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs)
+  dtheta = sum(sign * qvel[d] for d, sign in robot.imu_dofs)
+  return jnp.concatenate(legs + [jnp.stack([theta, dtheta])])
+
+
+def _actuate(robot, sea_state, torque_ref, q_act, qd_act):
+  """Each joint's delivered torque from its reference, through its own actuator kind.
+
+  Returns (next SEA state, (A,) joint torques).  The kinds are split by static index sets
+  and the torques put back in actuator order.
+  """
+  parts, order = [], []
+  if robot.sea_index.size:
+    i = robot.sea_index
+    sea_state, t_sea = actuator.sea_step(sea_state, torque_ref[i], q_act[i], qd_act[i], robot.sea,
+                                         robot.dt)
+    parts.append(t_sea)
+    order += list(i)
+  if robot.dc_index.size:
+    i = robot.dc_index
+    parts.append(actuator.dc_step(torque_ref[i], qd_act[i], robot.dc))
+    order += list(i)
+  if robot.torque_index.size:
+    parts.append(torque_ref[robot.torque_index])
+    order += list(robot.torque_index)
+  if order == list(range(len(order))):
+    return sea_state, jnp.concatenate(parts)
+  return sea_state, jnp.concatenate(parts)[np.argsort(order)]
 
 
 def _split_leg(sample):
@@ -127,7 +159,7 @@ def _split_leg(sample):
   return sample[:n], sample[n:2 * n], sample[2 * n], sample[2 * n + 1], sample[2 * n + 2]
 
 
-def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obstacles, k,
+def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Ground, k,
          n_steps: int):
   """Advance one step; k is the index of this step (int32, shared by the batch).
 
@@ -181,34 +213,39 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
         robot.geometry.angle_sign[jl], robot.reflex.s_min, robot.reflex.s_max)
     stims.append(jnp.where(initiating, inverse, reflexes))
   # Arms: P control of the shoulder (against the hips) and the elbow.
-  cfg = robot.cfg
-  sh_l, sh_r = upper_body.shoulder_references(q[robot.dof["hip_L"]], q[robot.dof["hip_R"]],
-                                              cfg.shoulder_gain)
-  for side, sh_ref in (("L", sh_l), ("R", sh_r)):
-    arm = np.array([robot.dof[f"shoulder_{side}"], robot.dof[f"elbow_{side}"]])
-    q_arm = q[arm] + cfg.arm_kd * s.qvel[arm]   # predicted angle: damps the P loop
-    ref = jnp.stack([sh_ref, jnp.float32(cfg.elbow_ref)])
-    stims.append(upper_body.arm_stimulations(q_arm, ref, cfg.arm_kp, robot.reflex.s_min,
-                                             robot.reflex.s_max))
+  ub = robot.upper
+  if robot.has_arms:
+    sh_l, sh_r = upper_body.shoulder_references(q[robot.dof["hip_L"]], q[robot.dof["hip_R"]],
+                                                ub.shoulder_gain)
+    for side, sh_ref in (("L", sh_l), ("R", sh_r)):
+      arm = np.array([robot.dof[f"shoulder_{side}"], robot.dof[f"elbow_{side}"]])
+      q_arm = q[arm] + ub.lookahead * s.qvel[arm]   # predicted angle: damps the P loop
+      ref = jnp.stack([sh_ref, jnp.float32(ub.elbow_ref)])
+      stims.append(upper_body.arm_stimulations(q_arm, ref, ub.arm_kp, robot.reflex.s_min,
+                                               robot.reflex.s_max, ub.arm_baseline))
   stim = jnp.concatenate(stims)
   mstate = muscle.advance(s.muscle, out, stim, robot.muscles, dt, robot.tau_activation,
                           robot.reflex.s_min, robot.reflex.s_max)
 
-  # Torque references in ACTUATORS order.
-  tau_muscle = geometry.joint_torques(robot.geometry, lever, out.force)   # MUSCLE_JOINTS order
+  # Torque references in the robot's actuator order: legs, trunk, arms.
+  tau_muscle = geometry.joint_torques(robot.geometry, lever, out.force)   # muscle-joint order
   legs_muscle = tau_muscle[:6].reshape(2, 3)
   w = initiation.reflex_weight(t, robot.init)
   legs = w * legs_muscle + (1.0 - w) * legs_init
-  trunk = upper_body.trunk_torque(q[robot.dof["trunk"]], s.qvel[robot.dof["trunk"]],
-                                  cfg.trunk_ref, cfg.trunk_kp, cfg.trunk_kd)
-  torque_ref = jnp.concatenate([legs.reshape(6), trunk[None], tau_muscle[6:]])
+  refs = [legs.reshape(6)]
+  if robot.has_trunk:
+    refs.append(upper_body.trunk_torque(q[robot.dof["trunk"]], s.qvel[robot.dof["trunk"]],
+                                        ub.trunk_ref, ub.trunk_kp, ub.trunk_kd)[None])
+  refs.append(tau_muscle[6:])
+  # The joint's torque limit saturates the command (the hardware's, or the scaled default).
+  torque_ref = jnp.clip(jnp.concatenate(refs), -robot.torque_limit, robot.torque_limit)
 
-  # Actuators and passive limits.
+  # Actuators (SEA, DC motor or ideal, per joint) and passive limits.
   q_act, qd_act = q[robot.act_dof], s.qvel[robot.act_dof]
-  sea, t_load = actuator.sea_step(s.sea, torque_ref, q_act, qd_act, robot.sea, dt)
+  sea, t_load = _actuate(robot, s.sea, torque_ref, q_act, qd_act)
   lo, hi = robot.limits[:, 0], robot.limits[:, 1]
   over = jnp.maximum(q_act - hi, 0.0) + jnp.minimum(q_act - lo, 0.0)
-  t_limit = jnp.where(over != 0.0, -cfg.limit_stiffness * over - cfg.limit_damping * qd_act, 0.0)
+  t_limit = jnp.where(over != 0.0, -robot.limit_stiffness * over - robot.limit_damping * qd_act, 0.0)
   # Joint torques in dof order: the unactuated root dofs get none.
   t_act = t_load + t_limit
   qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
@@ -238,7 +275,9 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
       energy=s.energy + jnp.where(alive & walking, power * dt, 0.0),
       x_start=s.x_start,
       x_init_end=jnp.where(k == robot.steps(robot.init.duration), com_x, s.x_init_end),
-      x_last=jnp.where(alive, com_x, s.x_last))
+      x_last=jnp.where(alive, com_x, s.x_last),
+      stop_steps=s.stop_steps + (alive & walking & (over != 0.0)).astype(jnp.int32),
+      stop_peak=jnp.where(alive & walking, jnp.maximum(s.stop_peak, jnp.abs(t_limit)), s.stop_peak))
   # Freeze a particle that is no longer alive: keep its last state, finite and unchanged.
   # The delay line is left to run: nothing reads a frozen walk's sensors, and sparing the
   # select over the whole buffer is a large share of a step.
@@ -248,6 +287,6 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Obs
 
   info = StepInfo(
       time=t, qpos=s.qpos.at[0].add(shift), qvel=s.qvel, torque=t_load, torque_ref=torque_ref,
-      foot_force=obs.wrench[:, :2], stim=stim, act=s.muscle.act, muscle_force=out.force,
+      limit_torque=t_limit, foot_force=obs.wrench[:, :2], stim=stim, act=s.muscle.act, muscle_force=out.force,
       metabolic_power=power, stance=gait.stance, com=obs.com.at[0].add(shift))
   return new, info

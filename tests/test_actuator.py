@@ -13,11 +13,11 @@ from jaxwalk import actuator
 J_M, K_R, BEMF, K_S, D_S = 0.1387, 6.175, 25.52, 395.46, 0.198
 
 
-def _params(bandwidth=30.0, zeta=0.7, compensate=True):
+def _params(bandwidth=30.0, zeta=0.7, compensate=True, v_max=1e9):
   kp, kd = actuator.design_gains(J_M, K_R, BEMF, K_S, D_S, bandwidth, zeta, compensate)
   a = lambda v: jnp.asarray([v], jnp.float32)
   return actuator.SeaParams(a(J_M), a(K_R), a(BEMF), a(K_S), a(D_S), a(kp), a(kd),
-                            a(1.0 if compensate else 0.0)), kp, kd
+                            a(1.0 if compensate else 0.0), a(v_max)), kp, kd
 
 
 def test_spring_torque_by_hand():
@@ -70,9 +70,19 @@ def test_back_emf_costs_torque_without_compensation():
   assert out[False] < 9.5
 
 
+def test_supply_voltage_saturates_the_sea():
+  """With a 1 V supply the motor cannot produce what a 20 Nm step asks: its voltage stays
+  at the supply (k/R x 1 V = 6.2 Nm of motor torque at rest)."""
+  p, *_ = _params(v_max=1.0)
+  s = actuator.sea_init(jnp.zeros(1), jnp.zeros(1), p)
+  volts = actuator.sea_voltage(s, jnp.asarray([20.0]), jnp.zeros(1), jnp.zeros(1), p)
+  assert float(volts[0]) == pytest.approx(1.0)
+  assert float(actuator.sea_voltage(s, jnp.asarray([-20.0]), jnp.zeros(1), jnp.zeros(1), p)[0]) == -1.0
+
+
 def test_dc_motor_equation():
   p = actuator.DcParams(k_over_R=jnp.float32(4.3 / 6.44), bemf=jnp.float32(4.3 ** 2 / 6.44),
-                        compensate=jnp.float32(0.0))
+                        compensate=jnp.float32(0.0), v_max=jnp.float32(1e9))
   # Table B.1 type 1 (k = 4.3 Nm/A, R = 6.44 ohm): 12 V at 1 rad/s.
   t = actuator.dc_torque(12.0, 1.0, p)
   assert float(t) == pytest.approx(4.3 / 6.44 * 12 - 4.3 ** 2 / 6.44 * 1.0, rel=1e-6)
@@ -81,3 +91,16 @@ def test_dc_motor_equation():
   pc = p._replace(compensate=jnp.float32(1.0))
   v = actuator.dc_voltage(2.0, 3.0, pc)
   assert float(actuator.dc_torque(v, 3.0, pc)) == pytest.approx(2.0, rel=1e-5)
+
+
+def test_dc_motor_stalls_at_its_supply_voltage():
+  """NAO type 3 (Table B.1: k = 2.8 Nm/A, R = 6.44 ohm, no-load 61.1 rpm): at 17.9 V the
+  stall torque is 2.8/6.44 x 17.9 = 7.78 Nm, the table's 7.8 Nm, and no command gets more;
+  at the no-load speed the motor delivers nothing."""
+  k, R = 2.8, 6.44
+  p = actuator.DcParams(k_over_R=jnp.float32(k / R), bemf=jnp.float32(k * k / R),
+                        compensate=jnp.float32(1.0), v_max=jnp.float32(17.9))
+  assert float(actuator.dc_step(50.0, 0.0, p)) == pytest.approx(k / R * 17.9, rel=1e-5)
+  assert float(actuator.dc_step(3.0, 0.0, p)) == pytest.approx(3.0, rel=1e-5)
+  no_load = 61.1 * 2 * math.pi / 60
+  assert abs(float(actuator.dc_step(50.0, no_load, p))) < 0.05

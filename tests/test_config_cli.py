@@ -30,8 +30,8 @@ def test_robot_by_name_and_by_path(tmp_path):
 
 
 def test_unknown_robot():
-  with pytest.raises(ConfigError, match="unknown robot 'nao'"):
-    load_robot_config("nao")
+  with pytest.raises(ConfigError, match="unknown robot 'asimo'"):
+    load_robot_config("asimo")
 
 
 def test_missing_field_is_named(tmp_path):
@@ -73,7 +73,7 @@ def test_params_files(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["rollout", "--robot", "nao"], "unknown robot 'nao'"),
+    (["rollout", "--robot", "asimo"], "unknown robot 'asimo'"),
     (["rollout", "--params", "__FILE__"], "not valid JSON"),
     (["rollout", "--params", "__SHORT__"], "expected 20 parameters"),
     (["rollout", "--params", "__OUTSIDE__"], "outside its bounds"),
@@ -114,7 +114,7 @@ def test_cli_rollout_json():
   assert result.exit_code == 0, result.output
   out = json.loads(result.output.strip().splitlines()[-1])
   assert set(out) == {"distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
-                      "stage", "steps", "fell"}
+                      "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "stops"}
 
 
 # Every numeric option of every command, tried as a new user would: one line, exit code 2,
@@ -148,7 +148,7 @@ BAD_NUMBERS = [
     (["optimize", "--reevaluations", "-1"], "--reevaluations -1 is outside [0, 100]"),
     (["optimize", "--devices", "0"], "--devices 0 is outside [1, 1]"),
     (["optimize", "--devices", "2"], "--devices 2 is outside [1, 1]"),
-    (["optimize", "--robot", "nao"], "unknown robot 'nao'"),
+    (["optimize", "--robot", "asimo"], "unknown robot 'asimo'"),
     (["optimize", "--init", "nowhere.json"], "cannot read parameter file"),
     (["sweep", "--speeds", "0.9:0.5"], "runs backwards"),
     (["sweep", "--speeds", "abc"], "expected LOW:HIGH"),
@@ -159,7 +159,7 @@ BAD_NUMBERS = [
     (["sweep", "--speeds", "0.5,0.5"], "names a speed twice"),
     (["sweep", "--speeds", "0.5:1000:0.1"], "at most 1001"),
     (["sweep", "--repeats", "0"], "--repeats 0 is outside [1, 1000]"),
-    (["sweep", "--robot", "nao"], "unknown robot 'nao'"),
+    (["sweep", "--robot", "asimo"], "unknown robot 'asimo'"),
     (["sweep", "--popsize", "2"], "--popsize 2 is outside"),
     (["sweep", "--duration", "-3"], "longer than"),
     (["sweep", "--seed", "2147483647"], "the last instance's seed"),

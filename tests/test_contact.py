@@ -74,10 +74,16 @@ def test_lifting_off_releases_stiction():
 
 
 def test_ground_profile_bumps():
-  g = contact.Obstacles(center=jnp.asarray([1.0]), half_width=jnp.asarray([0.1]),
-                        height=jnp.asarray([0.01]))
-  h = contact.ground_height(jnp.asarray([0.0, 0.95, 1.0, 1.05, 1.2]), g)
-  np.testing.assert_allclose(np.asarray(h), [0.0, 0.005, 0.01, 0.005, 0.0], atol=1e-7)
+  # A bump of 1 cm, 10 cm half-width, every 2 m from x = 1: its top, its half height at
+  # 5 cm on either side, nothing between bumps, and the next one 2 m on.
+  g = contact.bumps(height=0.01, half_width=0.1, period=2.0, phase=1.0)
+  h = contact.ground_height(jnp.asarray([0.0, 0.95, 1.0, 1.05, 1.2, 3.0, 2.95]), g)
+  np.testing.assert_allclose(np.asarray(h), [0.0, 0.005, 0.01, 0.005, 0.0, 0.01, 0.005], atol=1e-7)
+  # A 2% slope adds 0.02 x.
+  s = contact.bumps(height=0.0, half_width=0.1, period=2.0, slope=0.02)
+  np.testing.assert_allclose(np.asarray(contact.ground_height(jnp.asarray([0.0, 1.5]), s)), [0.0, 0.03],
+                             atol=1e-7)
+  assert float(contact.ground_height(jnp.asarray(3.3), contact.flat_ground())) == 0.0
   # The same point 1 mm below a bump's top is 1 mm deep.
   _, f = _step(contact.init(1), 1.0, 0.009, 0.0, 0.0, h=float(h[2]))
   assert float(f.fz[0]) == pytest.approx(81.5, rel=1e-3)

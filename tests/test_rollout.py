@@ -19,7 +19,7 @@ def test_mid_parameters_survive_initiation_and_take_a_swing(coman):
 def test_single_rollout_metrics_and_trajectory(coman):
   out = R.rollout(coman, coman.space.mid, duration=DURATION, record=True)
   tr = out.pop("trajectory")
-  assert set(out) == set(R.METRICS)
+  assert set(out) == set(R.METRICS) | {"stops"}
   assert all(np.isfinite(v) for v in out.values() if isinstance(v, float))
   n = int(round(DURATION / coman.dt)) // R.RECORD_EVERY
   assert tr["qpos"].shape == (n, coman.mj_model.nq)

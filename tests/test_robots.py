@@ -1,0 +1,71 @@
+"""The four robots of the thesis load from their folders, are what their folders say, and
+stand through walk initiation with Geyer & Herr's parameters (issue 9)."""
+
+import json
+
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from conftest import DURATION
+from jaxwalk import rollout as R
+from jaxwalk.config import ROBOTS_DIR
+from jaxwalk.robot import load_robot
+
+ROBOTS = ("coman", "nao", "walkman", "atlas")
+
+
+def _figures(name):
+  return json.loads((ROBOTS_DIR / name / "figures.json").read_text())
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_model_is_the_figures(name):
+  """The generated MJCF carries the figures' total mass and the hardware's joint ranges."""
+  robot = load_robot(name)
+  fig = _figures(name)
+  assert robot.mass == pytest.approx(fig["total_mass_kg"], rel=1e-4)
+  for j, kind in (("hip_L", "hip"), ("knee_L", "knee"), ("ankle_L", "ankle")):
+    hw = fig["joints"][f"{kind}_pitch"]["L"]["range_about_world_plus_y_rad"]
+    np.testing.assert_allclose(robot.limits[robot.actuators.index(j)], hw, atol=1e-5)
+  # The standing pose: both soles level and on the ground.
+  d = mujoco.MjData(robot.mj_model)
+  d.qpos[:] = robot.qpos0
+  mujoco.mj_kinematics(robot.mj_model, d)
+  for foot in ("foot_L", "foot_R"):
+    xmat = d.xmat[robot.mj_model.body(foot).id]
+    assert abs(np.arctan2(xmat[2], xmat[0])) < 1e-9
+  sites = [i for i in range(robot.mj_model.nsite) if robot.mj_model.site(i).name.startswith("contact_")]
+  # ... at the static penetration of double stance, every point carrying its share.
+  sink = robot.weight / (robot.contact.k_z * len(sites))
+  np.testing.assert_allclose([d.site_xpos[i][2] for i in sites], -sink, atol=1e-6)
+
+
+def test_each_robot_has_its_own_joints_and_actuators():
+  nao, coman, walkman, atlas = (load_robot(n) for n in ("nao", "coman", "walkman", "atlas"))
+  assert "trunk" not in nao.actuators and "shoulder_L" in nao.actuators     # no torso joint
+  assert set(nao.act_kinds) == {"dc"}                                       # Table B.1
+  # NAO type 3 (hip, knee, ankle pitch): stall torque 7.8 Nm at 17.9 V.
+  i = nao.actuators.index("knee_L")
+  assert nao.torque_limit[i] == pytest.approx(7.8)
+  assert float(nao.dc.v_max[list(nao.dc_index).index(i)]) == pytest.approx(17.9)
+  assert set(coman.act_kinds) == {"sea"} and len(coman.actuators) == 11
+  for r in (walkman, atlas):    # arms lumped into the upper body, trunk joint kept
+    assert r.actuators == ("hip_L", "knee_L", "ankle_L", "hip_R", "knee_R", "ankle_R", "trunk")
+    assert len(r.muscle_names) == 14
+  # Atlas: WALK-MAN's type 4 SEA (Table 3.1) with the URDF's effort limits.
+  assert float(atlas.sea.K_s[0]) == pytest.approx(10000.0)
+  assert atlas.torque_limit[atlas.actuators.index("knee_L")] == pytest.approx(890.0)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_gh10_stands_through_initiation_and_steps(name):
+  """With GH10's values every robot is still up after the 2 s of initiation and lifts a
+  foot once the reflexes take over."""
+  robot = load_robot(name)
+  s = R.simulate(robot, np.asarray([robot.space.gh10]), duration=DURATION)
+  steps_alive = int(s.steps_alive[0])
+  assert steps_alive > robot.steps(robot.init.duration + 0.1)
+  assert int(jnp.sum(s.gait.swings)) >= 1
+  assert np.all(np.isfinite(np.asarray(s.qpos)))
