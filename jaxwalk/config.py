@@ -146,6 +146,7 @@ class RobotConfig:
   reference_duration: float
   speed_sigma: float
   v_margin: float
+  swing_knee_flexion: float   # [rad] fitness factor target (fitness.knee_factor), 0: off
   x_ref_end_bounds: tuple[float, float]
   # contact (MODEL §9)
   k_z: float
@@ -281,6 +282,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
       reference_duration=fit.number("reference_duration", positive=True),
       speed_sigma=fit.number("speed_sigma", positive=True),
       v_margin=fit.number("v_margin", positive=True),
+      swing_knee_flexion=fit.number("swing_knee_flexion", nonneg=True, default=0.0),
       x_ref_end_bounds=r.sub("open_parameters").interval("x_ref_end"),
       k_z=contact.number("k_z", positive=True), d_z=contact.number("d_z", nonneg=True),
       k_xy=contact.number("k_xy", positive=True), d_xy=contact.number("d_xy", nonneg=True),
@@ -335,6 +337,7 @@ class HumanModel:
   s_max: float
   k_phi: float
   scale_time: bool
+  soft_limits: dict     # joint kind -> (lower, upper) [rad], MuJoCo angles
   w: float
   c: float
   N: float
@@ -370,6 +373,7 @@ def load_human_model(path: pathlib.Path = PACKAGE_DATA / "human.toml") -> HumanM
       delay_short=neural.number("delay_short", nonneg=True),
       s_min=neural.number("s_min", positive=True), s_max=neural.number("s_max", positive=True),
       k_phi=neural.number("k_phi", nonneg=True), scale_time=neural.boolean("scale_time"),
+      soft_limits={k: r.sub("soft_limits").interval(k) for k in ("hip", "knee", "ankle", "shoulder", "elbow")},
       w=hill.number("w", positive=True), c=hill.number("c"), N=hill.number("N", positive=True),
       K=hill.number("K", positive=True), eps_ref=hill.number("eps_ref", positive=True),
       muscles=muscles)

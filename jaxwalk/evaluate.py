@@ -51,19 +51,21 @@ def _batched_ground(rows) -> Ground:
   return Ground(**{f: jnp.asarray([g[f] for _, g, _ in rows], jnp.float32) for f in Ground._fields})
 
 
-def evaluate(robot, params, *, pushes: int = 8, seed: int = 0, long_duration: float = 90.0) -> list[dict]:
+def evaluate(robot, params, *, pushes: int = 8, seed: int = 0, duration: float = 60.0,
+             long_duration: float = 90.0) -> list[dict]:
   """The robustness table of `params` (20,) as a list of rows (dicts)."""
   x = robot.space.check(np.asarray(params, np.float64))
   rows = conditions(robot, pushes, seed)
+  rows[0] = (f"flat {duration:g} s",) + rows[0][1:]
   batch = jnp.asarray(np.tile(x[None], (len(rows), 1)), jnp.float32)
   push = jnp.asarray([p for *_, p in rows], jnp.float32)
-  n = robot.steps(60.0)
+  n = robot.steps(duration)
   states = rollout._simulate_fn(robot, n)(batch, _batched_ground(rows), push)
-  m = rollout.metrics(robot, states, 60.0, jnp.float32(0.0), False)
+  m = rollout.metrics(robot, states, duration, jnp.float32(0.0), False)
   out = []
   for i, (label, _, p) in enumerate(rows):
     d = rollout.metrics_dict(m, i)
-    out.append({"condition": label, "duration": 60.0, "push": p, "survived": not d["fell"], **d})
+    out.append({"condition": label, "duration": duration, "push": p, "survived": not d["fell"], **d})
   long = rollout.simulate(robot, batch[:1], duration=long_duration)
   d = rollout.metrics_dict(rollout.metrics(robot, long, long_duration, jnp.float32(0.0), False), 0)
   out.insert(1, {"condition": f"flat {long_duration:g} s", "duration": long_duration, "push": 0.0,

@@ -8,7 +8,8 @@ plus the current stage's score:
   4. cost of transport: 100 exp(-CoT^2 / (2 s_c^2))           (entered when |v - v_ref| <
      v_margin, or after T when stage 3 is off; it is then the third stage)
 T is the rollout duration; d_min is given for the reference duration (60 s) and scales
-with T, so short rollouts keep the same demand on speed.
+with T, so short rollouts keep the same demand on speed.  A robot may add a swing-knee
+flexion factor (robot.toml [fitness] swing_knee_flexion, knee_factor) from stage 2 on.
 """
 
 from __future__ import annotations
@@ -24,13 +25,24 @@ class FitnessParams(NamedTuple):
   speed_sigma: float      # [m/s]
   v_margin: float         # [m/s]
   cot_sigma: float        # [J/(m kg)]
+  swing_knee_flexion: float = 0.0   # [rad] target mean peak swing-knee flexion, 0: off
 
 
 def params_for(robot, duration: float) -> FitnessParams:
   """The robot's fitness figures for a rollout of `duration` seconds."""
   cfg = robot.cfg
   return FitnessParams(d_min=cfg.d_min * duration / cfg.reference_duration, duration=duration,
-                       speed_sigma=cfg.speed_sigma, v_margin=cfg.v_margin, cot_sigma=robot.cot_sigma)
+                       speed_sigma=cfg.speed_sigma, v_margin=cfg.v_margin, cot_sigma=robot.cot_sigma,
+                       swing_knee_flexion=cfg.swing_knee_flexion)
+
+
+def knee_factor(mean_flexion, p: FitnessParams):
+  """The thesis's proposal for NAO's straight-kneed gaits (its chapter 6): a walk whose
+  swinging knees flex less than the target on average keeps only part of its fitness,
+  0.5 + 0.5 min(1, flexion / target); 1 when the term is off (target 0)."""
+  if p.swing_knee_flexion <= 0.0:
+    return 1.0
+  return 0.5 + 0.5 * jnp.clip(mean_flexion / p.swing_knee_flexion, 0.0, 1.0)
 
 
 def gaussian_score(x, sigma):

@@ -88,9 +88,12 @@ class Robot:
   hill: HillConstants
   sea: actuator.SeaParams     # (n_sea,)
   dc: actuator.DcParams       # (n_dc,)
-  limits: np.ndarray          # (A, 2) the hardware's joint ranges (soft limits beyond)
+  limits: np.ndarray          # (A, 2) the hardware's joint ranges (mechanical stops beyond)
   limit_stiffness: float
   limit_damping: float
+  soft_limits: np.ndarray     # (J, 2) the musculoskeletal model's ranges of the muscle joints
+  soft_stiffness: float
+  soft_damping: float
   upper: UpperBody
   gait: GaitParams
   reflex: ReflexConstants
@@ -300,7 +303,10 @@ def _load(folder: str) -> Robot:
       imu_dofs=_imu_dofs(pm, m, imu_body), muscles=muscles, geometry=geo,
       hill=HillConstants(w=human.w, c=human.c, N=human.N, K=human.K, eps_ref=human.eps_ref),
       sea=sea, dc=dc, limits=limits, limit_stiffness=g["limits.stiffness"],
-      limit_damping=g["limits.damping"], upper=upper, gait=gait,
+      limit_damping=g["limits.damping"],
+      soft_limits=np.array([human.soft_limits[_kind_of(j)] for j in joints], np.float64),
+      soft_stiffness=g["soft_limits.stiffness"], soft_damping=g["soft_limits.damping"],
+      upper=upper, gait=gait,
       reflex=ReflexConstants(s_min=human.s_min, s_max=human.s_max, k_phi=human.k_phi, weight=weight),
       contact=ContactParams(cfg.k_z, cfg.d_z, cfg.k_xy, cfg.d_xy, cfg.mu, cfg.stiction_speed),
       fall=FallParams(min_hip_height=g["fall.min_hip_height"] * cfg.leg_length,

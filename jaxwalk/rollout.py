@@ -27,7 +27,7 @@ from jaxwalk.robot import Robot, load_robot
 CHUNK = 500          # steps per early-stop check
 RECORD_EVERY = 10    # steps between trajectory samples
 METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
-           "stage", "steps", "fell", "time_on_stop", "peak_stop_torque")
+           "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "swing_knee_flexion")
 _MIN_WALK = 0.1      # [m] walked after initiation below which no cost of transport exists
 
 
@@ -44,6 +44,7 @@ class Metrics(NamedTuple):
   diverged: jax.Array
   stop_share: jax.Array        # (..., A) share of the walking time each joint spent on a stop
   stop_peak: jax.Array         # (..., A) largest passive limit torque while walking [Nm]
+  swing_knee_flexion: jax.Array  # mean over swings of the largest knee flexion [rad]
 
 
 def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, has_target) -> Metrics:
@@ -59,12 +60,14 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
   fp = fitness_mod.params_for(robot, duration)
   fit, stage = fitness_mod.staged_fitness(distance, time_walked, speed, cot, fell, fp,
                                           target_speed, has_target)
+  flexion = s.swing_flex_sum / jnp.maximum(s.swing_count, 1).astype(jnp.float32)
+  fit = jnp.where(stage >= 2, fit * fitness_mod.knee_factor(flexion, fp), fit)
   walking_steps = jnp.maximum(s.steps_alive - robot.steps(robot.init.duration), 1)
   return Metrics(distance=distance, time_walked=time_walked, average_speed=speed,
                  cost_of_transport=cot, fitness=fit, stage=stage, steps=s.steps_alive,
                  fell=fell, walked_after_init=walked, diverged=s.diverged,
                  stop_share=s.stop_steps / walking_steps[..., None].astype(jnp.float32),
-                 stop_peak=s.stop_peak)
+                 stop_peak=s.stop_peak, swing_knee_flexion=flexion)
 
 
 def _initial_states(robot: Robot, params, push):
@@ -211,7 +214,8 @@ def metrics_dict(m: Metrics, index: int | None = None, robot: Robot | None = Non
   walked = float(pick(m.walked_after_init))
   cot = float(pick(m.cost_of_transport))
   share, peak = pick(m.stop_share), pick(m.stop_peak)
-  extra = {"time_on_stop": float(np.max(share)), "peak_stop_torque": float(np.max(peak))}
+  extra = {"time_on_stop": float(np.max(share)), "peak_stop_torque": float(np.max(peak)),
+           "swing_knee_flexion": float(pick(m.swing_knee_flexion))}
   if robot is not None:
     extra["stops"] = {j: {"share": round(float(a), 4), "peak_torque": round(float(b), 3)}
                       for j, a, b in zip(robot.actuators, share, peak)}

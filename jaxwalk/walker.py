@@ -66,6 +66,9 @@ class WalkerState(NamedTuple):
   x_last: jax.Array        # COM x at the last alive step [m]
   stop_steps: jax.Array    # (A,) int32 walking steps each joint spent beyond its range
   stop_peak: jax.Array     # (A,) largest passive limit torque while walking [Nm]
+  swing_flex: jax.Array    # (2,) largest knee flexion of each leg's current swing [rad]
+  swing_flex_sum: jax.Array  # sum over finished swings (after initiation) of their largest flexion
+  swing_count: jax.Array   # int32 swings finished after initiation
 
 
 class StepInfo(NamedTuple):
@@ -108,7 +111,9 @@ def init(robot, params, qvel0=None) -> WalkerState:
       delay=delay.init(sample, robot.delay_length), x_shift=jnp.int32(0),
       alive=jnp.bool_(True), fell=jnp.bool_(False), diverged=jnp.bool_(False),
       steps_alive=jnp.int32(0), energy=jnp.float32(0.0), x_start=x0, x_init_end=x0, x_last=x0,
-      stop_steps=jnp.zeros((n_act,), jnp.int32), stop_peak=jnp.zeros((n_act,), jnp.float32))
+      stop_steps=jnp.zeros((n_act,), jnp.int32), stop_peak=jnp.zeros((n_act,), jnp.float32),
+      swing_flex=jnp.zeros((2,), jnp.float32), swing_flex_sum=jnp.float32(0.0),
+      swing_count=jnp.int32(0))
 
 
 def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
@@ -127,6 +132,17 @@ def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
   theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs)
   dtheta = sum(sign * qvel[d] for d, sign in robot.imu_dofs)
   return jnp.concatenate(legs + [jnp.stack([theta, dtheta])])
+
+
+def _overshoot(q, ranges):
+  """How far each joint is beyond its range (negative below it), 0 inside."""
+  return jnp.maximum(q - ranges[:, 1], 0.0) + jnp.minimum(q - ranges[:, 0], 0.0)
+
+
+def _spring_limit(q, qd, ranges, stiffness, damping):
+  """tau = -k (q - q_lim) - d qdot beyond a range, 0 inside (MODEL §4)."""
+  over = _overshoot(q, ranges)
+  return jnp.where(over != 0.0, -stiffness * over - damping * qd, 0.0)
 
 
 def _actuate(robot, sea_state, torque_ref, q_act, qd_act):
@@ -227,8 +243,12 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   mstate = muscle.advance(s.muscle, out, stim, robot.muscles, dt, robot.tau_activation,
                           robot.reflex.s_min, robot.reflex.s_max)
 
-  # Torque references in the robot's actuator order: legs, trunk, arms.
-  tau_muscle = geometry.joint_torques(robot.geometry, lever, out.force)   # muscle-joint order
+  # Torque references in the robot's actuator order: legs, trunk, arms.  The musculoskeletal
+  # model's soft limits (MODEL §4) join the muscle torques, as its ligaments would.
+  q_mus, qd_mus = q[robot.muscle_dof], s.qvel[robot.muscle_dof]
+  tau_muscle = (geometry.joint_torques(robot.geometry, lever, out.force)   # muscle-joint order
+                + _spring_limit(q_mus, qd_mus, robot.soft_limits, robot.soft_stiffness,
+                                robot.soft_damping))
   legs_muscle = tau_muscle[:6].reshape(2, 3)
   w = initiation.reflex_weight(t, robot.init)
   legs = w * legs_muscle + (1.0 - w) * legs_init
@@ -243,9 +263,9 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   # Actuators (SEA, DC motor or ideal, per joint) and passive limits.
   q_act, qd_act = q[robot.act_dof], s.qvel[robot.act_dof]
   sea, t_load = _actuate(robot, s.sea, torque_ref, q_act, qd_act)
-  lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-  over = jnp.maximum(q_act - hi, 0.0) + jnp.minimum(q_act - lo, 0.0)
-  t_limit = jnp.where(over != 0.0, -robot.limit_stiffness * over - robot.limit_damping * qd_act, 0.0)
+  # The robot's mechanical stops, beyond the hardware's ranges, act on the joint directly.
+  over = _overshoot(q_act, robot.limits)
+  t_limit = _spring_limit(q_act, qd_act, robot.limits, robot.limit_stiffness, robot.limit_damping)
   # Joint torques in dof order: the unactuated root dofs get none.
   t_act = t_load + t_limit
   qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
@@ -262,6 +282,14 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   walking = t >= robot.init.duration
   new_alive = alive & (k + 1 < n_steps)
 
+  # Swing-knee flexion (a fitness option, fitness.py): the largest knee flexion of every
+  # swing after initiation, summed when the swing ends at touchdown.
+  knees = q[np.array([robot.dof["knee_L"], robot.dof["knee_R"]])]
+  swinging = ~s.gait.stance
+  landed = swinging & gait.stance
+  peak = jnp.where(swinging, jnp.maximum(s.swing_flex, knees), 0.0)
+  counted = landed & walking & alive
+
   # Re-centre by whole metres once the pelvis is a metre ahead.
   do_shift = qpos[0] > RECENTER
   qpos = qpos.at[0].add(jnp.where(do_shift, -RECENTER, 0.0))
@@ -277,7 +305,10 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
       x_init_end=jnp.where(k == robot.steps(robot.init.duration), com_x, s.x_init_end),
       x_last=jnp.where(alive, com_x, s.x_last),
       stop_steps=s.stop_steps + (alive & walking & (over != 0.0)).astype(jnp.int32),
-      stop_peak=jnp.where(alive & walking, jnp.maximum(s.stop_peak, jnp.abs(t_limit)), s.stop_peak))
+      stop_peak=jnp.where(alive & walking, jnp.maximum(s.stop_peak, jnp.abs(t_limit)), s.stop_peak),
+      swing_flex=jnp.where(landed, 0.0, peak),
+      swing_flex_sum=s.swing_flex_sum + jnp.sum(jnp.where(counted, peak, 0.0)),
+      swing_count=s.swing_count + jnp.sum(counted.astype(jnp.int32)))
   # Freeze a particle that is no longer alive: keep its last state, finite and unchanged.
   # The delay line is left to run: nothing reads a frozen walk's sensors, and sparing the
   # select over the whole buffer is a large share of a step.

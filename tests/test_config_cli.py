@@ -114,7 +114,8 @@ def test_cli_rollout_json():
   assert result.exit_code == 0, result.output
   out = json.loads(result.output.strip().splitlines()[-1])
   assert set(out) == {"distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
-                      "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "stops"}
+                      "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "stops",
+                      "swing_knee_flexion"}
 
 
 # Every numeric option of every command, tried as a new user would: one line, exit code 2,

@@ -96,3 +96,13 @@ def test_falling_thresholds():
   assert not bool(fall.has_diverged(q, q, p))
   assert bool(fall.has_diverged(q.at[1].set(jnp.nan), q, p))
   assert bool(fall.has_diverged(q, q.at[0].set(1e3), p))
+
+
+def test_swing_knee_flexion_factor_by_hand():
+  from jaxwalk.fitness import FitnessParams, knee_factor
+  p = FitnessParams(d_min=15.0, duration=60.0, speed_sigma=0.1, v_margin=0.05, cot_sigma=10.0,
+                    swing_knee_flexion=0.8)
+  assert float(knee_factor(0.4, p)) == pytest.approx(0.75)      # half the target: 0.5 + 0.25
+  assert float(knee_factor(1.2, p)) == pytest.approx(1.0)       # beyond the target: full fitness
+  assert float(knee_factor(0.0, p)) == pytest.approx(0.5)       # straight knees keep half
+  assert knee_factor(0.0, p._replace(swing_knee_flexion=0.0)) == 1.0   # off

@@ -1,0 +1,39 @@
+"""`jaxwalk evaluate`: every condition of the robustness table, in one batched call (issue 10).
+Short walks here (the table itself walks 60 and 90 s)."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from conftest import DURATION
+from jaxwalk import cli, contact
+from jaxwalk import evaluate as ev
+
+
+def test_conditions_scale_with_the_robot(coman):
+  rows = ev.conditions(coman, pushes=3)
+  labels = [r[0] for r in rows]
+  assert labels[0].startswith("flat") and sum(l.startswith("push") for l in labels) == 3
+  bumps = [g for l, g, _ in rows if l.startswith("bumps")]
+  # 0.02, 0.04, 0.06 L_R: 1.04, 2.08 and 3.12 cm on CoMan (L_R 0.52 m).
+  np.testing.assert_allclose([g["height"] for g in bumps], [0.0104, 0.0208, 0.0312])
+  assert {g["slope"] for l, g, _ in rows if l.startswith("slope")} == {0.02, -0.02}
+  g = ev._batched_ground(rows)
+  assert g.height.shape == (len(rows),)
+  # The ground of the first bump row, 0.3 L_R ahead: 1.04 cm at its top.
+  i = labels.index([l for l in labels if l.startswith("bumps")][0])
+  top = contact.ground_height(np.float32(0.3 * 0.52), contact.Ground(*(f[i] for f in g)))
+  assert float(top) == pytest.approx(0.0104, rel=1e-5)
+
+
+def test_table_rows_and_cli(coman):
+  rows = ev.evaluate(coman, coman.space.gh10, pushes=2, duration=DURATION, long_duration=DURATION + 0.5)
+  assert len(rows) == 1 + 1 + 2 + 3 + 2
+  assert all(r["survived"] == (not r["fell"]) for r in rows)
+  assert rows[1]["condition"] == f"flat {DURATION + 0.5:g} s"
+  text = ev.table(rows)
+  assert text.count("\n| ") == len(rows) and f"of {len(rows)} walks survived" in text
+  result = CliRunner().invoke(cli.app, ["evaluate", "gh10", "--pushes", "-1"])
+  assert result.exit_code == 2 and "--pushes" in result.output

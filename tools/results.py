@@ -1,0 +1,109 @@
+"""Write docs/results.md: every robot's shipped natural gait next to the thesis's numbers.
+
+    python tools/results.py [--robots coman,nao,walkman,atlas] [--pushes 8]
+
+For each robot with robots/<robot>/params/natural.json: the 60 s replay's speed, cost of
+transport, stride length and period (robot and human scale, MODEL.md §12, from the gait
+report's analysis), share of walking time on each joint's stop, the correlation of its hip,
+knee and ankle angle curves with the human means (Bovi 2011), its `jaxwalk evaluate` table,
+and the thesis's figures (MODEL §12).  Robots without a shipped gait are listed with what
+their search reached.  Every number printed comes from a replay made by this script on the
+machine it runs on; the date and device are written at the top.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import pathlib
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from jaxwalk import evaluate as ev  # noqa: E402
+from jaxwalk import report as rep  # noqa: E402
+from jaxwalk.config import ROBOTS_DIR  # noqa: E402
+from jaxwalk.params import load_params_file  # noqa: E402
+from jaxwalk.robot import load_robot  # noqa: E402
+from jaxwalk.run import device_description  # noqa: E402
+
+# MODEL.md §12, natural speed, three stages (cluster figures in brackets).
+THESIS = {
+    "nao": {"speed": "0.45", "cot": "~20", "stride": "-", "period": "0.97"},
+    "coman": {"speed": "~0.8", "cot": "~6", "stride": "-", "period": "1.19"},
+    "walkman": {"speed": "0.8 (0.95)", "cot": "~10", "stride": "1.4 (1.9)", "period": "1.73 (1.87)"},
+    "atlas": {"speed": "1.05 (0.95)", "cot": "~7", "stride": "1.65 (1.55)", "period": "1.52 (1.64)"},
+}
+COT_TARGET = {"nao": 20.0, "coman": 6.0, "walkman": 10.0, "atlas": 7.0}
+
+
+def _f(x, digits=2):
+  return "-" if x is None else f"{x:.{digits}f}"
+
+
+def robot_section(name: str, pushes: int) -> str:
+  robot = load_robot(name)
+  path = ROBOTS_DIR / name / "params" / "natural.json"
+  lines = [f"## {name}", ""]
+  if not path.is_file():
+    lines += ["No gait shipped yet (see robots/" + name + "/params/README.md for the search so far).", ""]
+    return "\n".join(lines)
+  shipped = json.loads(path.read_text())
+  x = load_params_file(path, robot.space)
+  with tempfile.TemporaryDirectory() as tmp:
+    rep.write_report(robot, x, tmp, duration=60.0, title=name, video=False)
+    data = json.loads((pathlib.Path(tmp) / "report.json").read_text())
+  m, hs, t = data["metrics"], data["human_scale"], THESIS[name]
+  lines += [f"`robots/{name}/params/natural.json`: {shipped.get('popsize')} particles, "
+            f"{shipped.get('generations')} generations on {shipped.get('device')} "
+            f"({shipped.get('date')}); command: `{shipped['commands'][0]['command'] if shipped.get('commands') else '?'}`", "",
+            "| | jaxwalk (robot) | jaxwalk (human scale) | thesis (robot) |", "|---|---:|---:|---:|",
+            f"| speed [m/s] | {_f(m['average_speed'], 3)} | {_f(hs.get('average_speed'), 2)} | {t['speed']} |",
+            f"| cost of transport [J/(m kg)] | {_f(m['cost_of_transport'])} | | {t['cot']} |",
+            f"| stride length [m] | {_f(data['stride_length']['mean'], 3)} | {_f(hs['stride_length'])} | {t['stride']} |",
+            f"| stride period [s] | {_f(data['stride_period']['mean'], 3)} | {_f(hs['stride_period'])} | {t['period']} |",
+            f"| distance in 60 s [m] | {_f(m['distance'])} | | |", ""]
+  stops = m.get("stops", {})
+  on = {j: v for j, v in stops.items() if v["share"] > 0}
+  lines.append("Time on a joint stop (share of walking time, peak limit torque): " +
+               (", ".join(f"{j} {100 * v['share']:.0f}% ({v['peak_torque']:.0f} Nm)" for j, v in on.items())
+                or "none") + ".")
+  corr = data["match"]["angle"]
+  lines.append("Correlation of the cycle-averaged angle curves with the human means: " +
+               ", ".join(f"{j} r = {_f(corr[j]['correlation'])} (RMSE {_f(corr[j]['rmse'], 1)} deg)"
+                         for j in corr) + ".")
+  lines += ["", "Robustness (`jaxwalk evaluate`):", "", ev.table(ev.evaluate(robot, x, pushes=pushes)), ""]
+  cot = m["cost_of_transport"]
+  verdict = []
+  if cot is not None and cot > COT_TARGET[name]:
+    verdict.append(f"CoT {cot:.1f} is above the thesis's {COT_TARGET[name]:g}")
+  for j in ("hip", "knee"):
+    r = corr.get(j, {}).get("correlation")
+    if r is None or r < 0.9:
+      verdict.append(f"{j} correlation {_f(r)} is below 0.9")
+  lines += ["Targets missed: " + ("; ".join(verdict) if verdict else "none") + ".", ""]
+  return "\n".join(lines)
+
+
+def main(argv=None):
+  ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  ap.add_argument("--robots", default="coman,nao,walkman,atlas")
+  ap.add_argument("--pushes", type=int, default=8)
+  ap.add_argument("--out", default=str(pathlib.Path(__file__).resolve().parent.parent / "docs" / "results.md"))
+  args = ap.parse_args(argv)
+  parts = ["# Results: the shipped gaits next to the thesis", "",
+           f"Written by `python tools/results.py` on {device_description()}, "
+           f"{datetime.date.today().isoformat()}.  Every figure is a replay of the shipped "
+           "parameter file on flat ground (60 s) or a condition of `jaxwalk evaluate`.", ""]
+  for name in args.robots.split(","):
+    parts.append(robot_section(name, args.pushes))
+    print(f"{name} done", flush=True)
+  pathlib.Path(args.out).write_text("\n".join(parts) + "\n")
+  print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+  main()
