@@ -338,6 +338,7 @@ class HumanModel:
   k_phi: float
   scale_time: bool
   soft_limits: dict     # joint kind -> (lower, upper) [rad], MuJoCo angles
+  soft_limits_on_joint: bool   # True: on the joint; False: added to the actuators' torque references
   w: float
   c: float
   N: float
@@ -374,6 +375,7 @@ def load_human_model(path: pathlib.Path = PACKAGE_DATA / "human.toml") -> HumanM
       s_min=neural.number("s_min", positive=True), s_max=neural.number("s_max", positive=True),
       k_phi=neural.number("k_phi", nonneg=True), scale_time=neural.boolean("scale_time"),
       soft_limits={k: r.sub("soft_limits").interval(k) for k in ("hip", "knee", "ankle", "shoulder", "elbow")},
+      soft_limits_on_joint=r.sub("soft_limits").boolean("on_joint"),
       w=hill.number("w", positive=True), c=hill.number("c"), N=hill.number("N", positive=True),
       K=hill.number("K", positive=True), eps_ref=hill.number("eps_ref", positive=True),
       muscles=muscles)

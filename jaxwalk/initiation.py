@@ -19,7 +19,7 @@ import jax.numpy as jnp
 
 
 class InitiationParams(NamedTuple):
-  pose: jnp.ndarray      # (3,) standing hip, knee, ankle angles (sole flat, pelvis upright)
+  pose: jnp.ndarray      # (2, 3) each leg's standing hip, knee, ankle angles (soles flat)
   kp: jnp.ndarray        # (2,) hip, knee [Nm/rad]
   kd: jnp.ndarray        # (2,) [Nm s/rad]
   com_kp: float          # ankle torque per metre of COM offset error [Nm/m]
@@ -55,7 +55,7 @@ def leg_torques(q_leg, qdot_leg, com_ahead, com_vel, t, x_ref_end, p: Initiation
   q_leg, qdot_leg: (2, 3); com_ahead: COM x minus the mean ankle x [m]; com_vel: COM x
   velocity [m/s].
   """
-  tau_hk = p.kp * (p.pose[:2] - q_leg[:, :2]) - p.kd * qdot_leg[:, :2]
+  tau_hk = p.kp * (p.pose[:, :2] - q_leg[:, :2]) - p.kd * qdot_leg[:, :2]
   tau_a = 0.5 * ankle_torque(com_ahead, com_vel, t, x_ref_end, p)
   return jnp.concatenate([tau_hk, jnp.broadcast_to(tau_a, (2, 1))], axis=1)
 

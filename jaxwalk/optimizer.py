@@ -60,6 +60,9 @@ class OptimizerConfig:
                                 # search.perturbation_speed), so fragile gaits do not survive
   obstacles: bool = True        # search over a row of small bumps (thesis 5.1: obstacles near
                                 # the stance foot, for foot clearance), a new row each generation
+  trials: int = 1               # walks per particle, each with its own push; the particle's
+                                # fitness is their mean, so a gait that survives only a lucky
+                                # push does not lead the search
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
@@ -101,6 +104,8 @@ class Optimizer:
     $JAXWALK_DEVICES); not part of the run's identity."""
     if cfg.popsize < 4:
       raise ValueError(f"popsize {cfg.popsize}: CMA-ES needs at least 4 particles")
+    if cfg.trials < 1:
+      raise ValueError(f"trials {cfg.trials}: at least one walk per particle")
     if not cfg.runs:
       raise ValueError("at least one run is needed")
     self.robot, self.cfg = robot, cfg
@@ -168,19 +173,25 @@ class Optimizer:
     key, k_ask, k_tell, k_push = split[:, 0], split[:, 1], split[:, 2], split[:, 3]
     pop, es_state = jax.vmap(lambda k, st: self.es.ask(k, st, self.es_params))(k_ask, s.es)
     u = jnp.clip(pop, 0.0, 1.0)                                       # (R, P, 20)
-    x = self.to_params(u).reshape(R * P, -1)
+    K = self.cfg.trials
+    # Walk order trial-major: (K, R, P) flattened, so trial 0 is the one-walk layout.
+    x = jnp.tile(self.to_params(u).reshape(R * P, -1), (K, 1))
     sigma = self.robot.perturbation_speed if self.cfg.perturb else 0.0
-    push = sigma * jax.vmap(lambda k: jax.random.normal(k, (P,)))(k_push).reshape(R * P)
+    push = sigma * jax.vmap(lambda k: jax.random.normal(k, (K * P,)))(k_push)   # (R, K P)
+    push = push.reshape(R, K, P).transpose(1, 0, 2).reshape(K * R * P)
     return pop, u, x, push, es_state, key, k_tell
 
   def _tell(self, s: OptState, asked, states):
     """Score the finished walks, update every run's CMA-ES and best so far."""
     R, P = self.n_runs, self.cfg.popsize
+    K = self.cfg.trials
     pop, u, _, _, es_state, key, k_tell = asked
-    target = jnp.repeat(self.target, P)
-    has = jnp.repeat(self.has_target, P)
+    target = jnp.tile(jnp.repeat(self.target, P), K)
+    has = jnp.tile(jnp.repeat(self.has_target, P), K)
     m = rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has)
-    fit = jnp.where(jnp.isfinite(m.fitness), m.fitness, 0.0).reshape(R, P)
+    fit = jnp.mean(jnp.where(jnp.isfinite(m.fitness), m.fitness, 0.0).reshape(K, R, P), axis=0)
+    # The summaries below describe each particle's first walk.
+    m = jax.tree_util.tree_map(lambda a: a.reshape((K, R * P) + a.shape[1:])[0], m)
     penalty = self.cfg.bound_penalty * jnp.sum((pop - u) ** 2, axis=-1)
     loss = -(fit - penalty)
     es_state, _ = jax.vmap(lambda k, p, f, st: self.es.tell(k, p, f, st, self.es_params))(

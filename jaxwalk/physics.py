@@ -89,7 +89,10 @@ def physics_model(mjcf_path, m: mujoco.MjModel, foot_bodies, sole_points, pelvis
   bare = spec.compile()
   if (bare.nbody, bare.nv) != (m.nbody, m.nv) or not np.allclose(bare.body_mass, m.body_mass):
     raise ValueError("stripping geoms and sites changed the model's bodies")
-  mx = mjx.put_model(bare)
+  # This process's own device: MJX would otherwise take jax.devices()[0], which belongs to
+  # process 0 when several hosts share one mesh (jax.distributed).
+  local = jax.local_devices()[0]
+  mx = mjx.put_model(bare, device=local)
   dof_parent = tuple(int(p) for p in m.dof_parentid)
   foot_dofs, links = [], []
   for b in foot_bodies:
@@ -101,7 +104,7 @@ def physics_model(mjcf_path, m: mujoco.MjModel, foot_bodies, sole_points, pelvis
       dof = dof_parent[dof]
     foot_dofs.append(tuple(reversed(chain)))
   return PhysicsModel(
-      engine=engine, planar=planar.from_mujoco(m), mjx_model=mx, data_template=mjx.make_data(mx),
+      engine=engine, planar=planar.from_mujoco(m), mjx_model=mx, data_template=mjx.make_data(mx, device=local),
       foot_bodies=tuple(int(b) for b in foot_bodies), foot_links=tuple(links),
       sole_points=np.asarray(sole_points, np.float64), foot_dofs=tuple(foot_dofs),
       dof_parent=dof_parent, root_body=1, pelvis_body=int(pelvis_body), dt=float(m.opt.timestep))

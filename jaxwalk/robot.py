@@ -81,6 +81,7 @@ class Robot:
   torque_limit: np.ndarray    # (A,) [Nm]
   muscle_names: tuple
   muscle_dof: np.ndarray      # (J,) dofs of the muscle joints
+  muscle_act: np.ndarray      # (J,) actuator index of each muscle joint
   agonist_pairs: np.ndarray   # (2, 3, 2) geometry pair of each leg joint's initiation agonists
   imu_dofs: tuple             # ((dof, sign), ...): the IMU body's pitch = sum sign * q
   muscles: MuscleParams       # (M,) scaled, in muscle_names order
@@ -94,6 +95,7 @@ class Robot:
   soft_limits: np.ndarray     # (J, 2) the musculoskeletal model's ranges of the muscle joints
   soft_stiffness: float
   soft_damping: float
+  soft_on_joint: bool         # the soft limits act on the joint (else through the actuator)
   upper: UpperBody
   gait: GaitParams
   reflex: ReflexConstants
@@ -231,7 +233,6 @@ def _load(folder: str) -> Robot:
   _check_model(m, cfg.mjcf, cfg, acts)
   dof = {m.joint(i).name: int(m.jnt_dofadr[i]) for i in range(m.njnt)}
   feet = [m.body(f"foot_{side}").id for side in "LR"]
-  qpos0 = _standing_pose(m, cfg, dof, feet)
   mass = float(m.body_subtreemass[1])
   r = scaling.ratios(cfg.leg_length, cfg.scaling_mass, human)
   tscale = r.time if human.scale_time else 1.0
@@ -239,6 +240,7 @@ def _load(folder: str) -> Robot:
     gains = scaling.controller_gains(load_controller_table(), r, cfg.overrides)
   except ValueError as e:
     raise ConfigError(f"{cfg.folder / 'robot.toml'} [overrides]: {e}") from None
+  qpos0 = _standing_pose(m, cfg, dof, feet)
 
   # Muscles in muscle_names order, scaled (MODEL §2).
   names = muscle_names(cfg)
@@ -277,7 +279,7 @@ def _load(folder: str) -> Robot:
   from jaxwalk import walker  # the sensor layout lives with the step that fills it
   delays = walker.sensor_delays(human, tscale, cfg.dt)
   g = gains
-  pose = qpos0[[dof["hip_L"], dof["knee_L"], dof["ankle_L"]]]
+  pose = np.array([qpos0[[dof[f"hip_{s}"], dof[f"knee_{s}"], dof[f"ankle_{s}"]]] for s in "LR"])
   init = initiation.InitiationParams(
       pose=f32(pose), kp=f32([g["initiation.hip_kp"], g["initiation.knee_kp"]]),
       kd=f32([g["initiation.hip_kd"], g["initiation.knee_kd"]]),
@@ -299,13 +301,15 @@ def _load(folder: str) -> Robot:
       physics=pm, space=space(cfg), qpos0=qpos0, dof=dof, actuators=acts, act_dof=act_dof,
       dof_actuator=dof_actuator, act_kinds=act_kinds, sea_index=sea_i, dc_index=dc_i,
       torque_index=torque_i, torque_limit=torque_limit, muscle_names=names,
-      muscle_dof=np.array([dof[n] for n in joints]), agonist_pairs=agonists,
+      muscle_dof=np.array([dof[n] for n in joints]),
+      muscle_act=np.array([acts.index(n) for n in joints]), agonist_pairs=agonists,
       imu_dofs=_imu_dofs(pm, m, imu_body), muscles=muscles, geometry=geo,
       hill=HillConstants(w=human.w, c=human.c, N=human.N, K=human.K, eps_ref=human.eps_ref),
       sea=sea, dc=dc, limits=limits, limit_stiffness=g["limits.stiffness"],
       limit_damping=g["limits.damping"],
       soft_limits=np.array([human.soft_limits[_kind_of(j)] for j in joints], np.float64),
       soft_stiffness=g["soft_limits.stiffness"], soft_damping=g["soft_limits.damping"],
+      soft_on_joint=human.soft_limits_on_joint,
       upper=upper, gait=gait,
       reflex=ReflexConstants(s_min=human.s_min, s_max=human.s_max, k_phi=human.k_phi, weight=weight),
       contact=ContactParams(cfg.k_z, cfg.d_z, cfg.k_xy, cfg.d_xy, cfg.mu, cfg.stiction_speed),

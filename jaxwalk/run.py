@@ -105,7 +105,7 @@ def config_to_json(cfg: OptimizerConfig) -> dict:
 
 
 # Fields added to OptimizerConfig after runs were made, with the value those runs had.
-LEGACY_DEFAULTS = {"perturb": False, "obstacles": False}
+LEGACY_DEFAULTS = {"perturb": False, "obstacles": False, "trials": 1}
 
 
 def config_from_json(d: dict) -> OptimizerConfig:

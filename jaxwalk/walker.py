@@ -244,11 +244,13 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
                           robot.reflex.s_min, robot.reflex.s_max)
 
   # Torque references in the robot's actuator order: legs, trunk, arms.  The musculoskeletal
-  # model's soft limits (MODEL §4) join the muscle torques, as its ligaments would.
+  # model's soft limits (MODEL §4) act on the joint like the ligaments they stand for, or join
+  # the muscle torques on their way through the actuator (human.toml [soft_limits] on_joint).
   q_mus, qd_mus = q[robot.muscle_dof], s.qvel[robot.muscle_dof]
-  tau_muscle = (geometry.joint_torques(robot.geometry, lever, out.force)   # muscle-joint order
-                + _spring_limit(q_mus, qd_mus, robot.soft_limits, robot.soft_stiffness,
-                                robot.soft_damping))
+  t_soft = _spring_limit(q_mus, qd_mus, robot.soft_limits, robot.soft_stiffness, robot.soft_damping)
+  tau_muscle = geometry.joint_torques(robot.geometry, lever, out.force)   # muscle-joint order
+  if not robot.soft_on_joint:
+    tau_muscle = tau_muscle + t_soft
   legs_muscle = tau_muscle[:6].reshape(2, 3)
   w = initiation.reflex_weight(t, robot.init)
   legs = w * legs_muscle + (1.0 - w) * legs_init
@@ -268,6 +270,8 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   t_limit = _spring_limit(q_act, qd_act, robot.limits, robot.limit_stiffness, robot.limit_damping)
   # Joint torques in dof order: the unactuated root dofs get none.
   t_act = t_load + t_limit
+  if robot.soft_on_joint:
+    t_act = t_act.at[robot.muscle_act].add(t_soft)
   qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
   qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
 

@@ -3,6 +3,7 @@
 import math
 import shutil
 
+import numpy as np
 import pytest
 
 from jaxwalk import scaling
@@ -58,3 +59,21 @@ def test_an_override_replaces_one_entry_and_an_unknown_one_is_refused(tmp_path):
   (dst / "robot.toml").write_text((dst / "robot.toml").read_text() + "\n[overrides.trunk]\nkq = 3.0\n")
   with pytest.raises(ConfigError, match="unknown controller constants overridden: trunk.kq"):
     load_robot(dst)
+
+
+def test_soft_limits_are_the_human_ranges_with_scaled_spring_dampers(coman):
+  # MODEL §4: a spring-damper beyond the musculoskeletal model's ranges (human.toml), human
+  # k = 1000 Nm/rad, d = 50 Nm s/rad, scaled by l m and l m sqrt(l).
+  from jaxwalk.walker import _spring_limit
+  lm = coman.ratios.length * coman.ratios.mass
+  assert coman.soft_stiffness == pytest.approx(1000.0 * lm)
+  assert coman.soft_damping == pytest.approx(50.0 * lm * math.sqrt(coman.ratios.length))
+  knee = list(coman.muscle_dof).index(coman.dof["knee_L"])
+  assert coman.soft_limits[knee].tolist() == [0.0, 1.9]
+  # knee 0.1 rad hyperextended and still: +0.1 k; flexing back at 1 rad/s inside: nothing.
+  tau = _spring_limit(np.array([-0.1, 0.5]), np.array([0.0, 1.0]),
+                      np.array([[0.0, 1.9], [0.0, 1.9]]), 1000.0, 50.0)
+  assert np.asarray(tau).tolist() == pytest.approx([100.0, 0.0])
+  # 0.2 rad beyond the hip's extension limit 0.5, still moving outward at 2 rad/s:
+  tau = _spring_limit(np.array([0.7]), np.array([2.0]), np.array([[-1.5, 0.5]]), 1000.0, 50.0)
+  assert float(tau[0]) == pytest.approx(-200.0 - 100.0)

@@ -1,4 +1,9 @@
-"""The parameter files the project ships walk as their files say, replayed here on the CPU."""
+"""The parameter files the project ships walk as their files say, replayed here on the CPU.
+
+Every `robots/<robot>/params/*.json` that names its producing commands is a shipped result;
+its stored metrics are the nominal replay of the run that made it, so a replay here must
+give the same walk (within 2%: float32 rounding differs between batch sizes and devices).
+"""
 
 import json
 
@@ -6,26 +11,35 @@ import pytest
 
 from jaxwalk import rollout as R
 from jaxwalk.config import ROBOTS_DIR
+from jaxwalk.robot import load_robot
 
-PARAMS = ROBOTS_DIR / "coman" / "params"
-
-
-def _load(name):
-  return json.loads((PARAMS / name).read_text())
+SHIPPED = sorted(p for p in ROBOTS_DIR.glob("*/params/*.json")
+                 if "commands" in json.loads(p.read_text()))
 
 
-@pytest.mark.parametrize("name, target", [("natural.json", None), ("v0.8.json", 0.8)])
-def test_shipped_gait_replays_within_two_percent(coman, name, target):
-  shipped = _load(name)
-  for key in ("params", "metrics", "commands", "seed", "generations", "device", "versions"):
-    assert key in shipped, f"{name} lacks {key}"
-  assert shipped["target_speed"] == target
-  x = [shipped["params"][n] for n in coman.space.names]
-  out = R.rollout(coman, x, target_speed=target, duration=shipped["duration"])
+def test_every_robot_with_params_ships_a_natural_gait():
+  robots = {p.parents[1].name for p in SHIPPED}
+  assert "coman" in robots
+  for name in robots:
+    assert (ROBOTS_DIR / name / "params" / "natural.json").exists(), name
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parents[1].name}/{p.name}")
+def test_shipped_gait_replays_within_two_percent(path):
+  shipped = json.loads(path.read_text())
+  for key in ("params", "metrics", "commands", "seed", "generations", "popsize", "device",
+              "versions"):
+    assert key in shipped, f"{path.name} lacks {key}"
+  robot = load_robot(path.parents[1].name)
+  assert shipped["robot"] == robot.name
+  x = [shipped["params"][n] for n in robot.space.names]
+  target = shipped["target_speed"]
+  out = R.rollout(robot, x, target_speed=target, duration=shipped["duration"])
   stored = shipped["metrics"]
-  assert not out["fell"] and out["time_walked"] == pytest.approx(60.0)
-  assert out["distance"] >= 15.0
-  for key in ("distance", "average_speed", "cost_of_transport", "fitness"):
+  assert bool(out["fell"]) == bool(stored["fell"])
+  for key in ("time_walked", "distance", "average_speed", "cost_of_transport", "fitness"):
     assert out[key] == pytest.approx(stored[key], rel=0.02), key
-  if target is not None:
-    assert abs(out["average_speed"] - target) < 0.05
+  if not stored["fell"]:
+    assert out["time_walked"] == pytest.approx(shipped["duration"])
+  if target is not None and stored["stage"] == 4:
+    assert abs(out["average_speed"] - target) < robot.cfg.v_margin

@@ -25,6 +25,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from jaxwalk import evaluate as ev  # noqa: E402
 from jaxwalk import report as rep  # noqa: E402
+from jaxwalk import rollout as R  # noqa: E402
 from jaxwalk.config import ROBOTS_DIR  # noqa: E402
 from jaxwalk.params import load_params_file  # noqa: E402
 from jaxwalk.robot import load_robot  # noqa: E402
@@ -49,7 +50,17 @@ def robot_section(name: str, pushes: int) -> str:
   path = ROBOTS_DIR / name / "params" / "natural.json"
   lines = [f"## {name}", ""]
   if not path.is_file():
-    lines += ["No gait shipped yet (see robots/" + name + "/params/README.md for the search so far).", ""]
+    notes = ROBOTS_DIR / name / "params" / "README.md"
+    o = R.rollout(robot, robot.space.gh10, duration=10.0)
+    lines += ["No gait shipped yet" + (f" (the search so far: `robots/{name}/params/README.md`)"
+                                       if notes.is_file() else ": no search has been run on this model") + ".",
+              (f"With Geyer & Herr's values (`--params gh10`, 10 s) it falls during the "
+               f"{robot.cfg.init_duration:g} s initiation, at {o['time_walked']:.1f} s."
+               if o["fell"] and o["time_walked"] < robot.cfg.init_duration else
+               f"With Geyer & Herr's values (`--params gh10`, 10 s) it stands through the "
+               f"{robot.cfg.init_duration:g} s initiation and falls at {o['time_walked']:.1f} s after "
+               f"{o['distance']:.2f} m.") if o["fell"] else
+              f"With Geyer & Herr's values (`--params gh10`) it walks 10 s ({o['distance']:.2f} m).", ""]
     return "\n".join(lines)
   shipped = json.loads(path.read_text())
   x = load_params_file(path, robot.space)

@@ -3,7 +3,7 @@ strategy): the search of a robot's first gait, where one instance may stall.
 
     python tools/search.py ROBOT RUN_DIR --instances 4 --popsize 24 --duration 15 \
         --sigma 0.25 [--init FILE] [--seed 0] [--generations 300] [--time-budget S]
-        [--flat] [--no-pushes] [--resume]
+        [--flat] [--no-pushes] [--trials K] [--resume]
 
 The same Run folder as `jaxwalk optimize` (config.json, log.jsonl, checkpoints, best.json),
 so `jaxwalk best RUN_DIR --run K` and `--resume` work on it.
@@ -38,6 +38,7 @@ def main(argv=None):
   ap.add_argument("--flat", action="store_true", help="search on flat ground (no bumps)")
   ap.add_argument("--no-pushes", action="store_true")
   ap.add_argument("--reevaluations", type=int, default=3)
+  ap.add_argument("--trials", type=int, default=1, help="walks per particle (mean fitness)")
   ap.add_argument("--resume", action="store_true")
   args = ap.parse_args(argv)
   robot = load_robot(args.robot)
@@ -50,7 +51,7 @@ def main(argv=None):
                           popsize=args.popsize, generations=args.generations, duration=args.duration,
                           sigma=args.sigma, init=args.init, init_params=tuple(float(v) for v in x),
                           reevaluations=args.reevaluations, obstacles=not args.flat,
-                          perturb=not args.no_pushes)
+                          perturb=not args.no_pushes, trials=args.trials)
     run = Run(args.run_dir, cfg)
 
   def show(rows):

@@ -1,0 +1,46 @@
+"""Several walks per particle (OptimizerConfig.trials): the particle's fitness is the mean of
+its walks, each with its own push."""
+
+import numpy as np
+import pytest
+
+from conftest import DURATION
+from jaxwalk.optimizer import Optimizer, OptimizerConfig, RunSpec
+
+
+def _cfg(robot, **kw):
+  return OptimizerConfig(robot="coman", runs=(RunSpec(None, 0), RunSpec(None, 1)), popsize=4,
+                         generations=1, duration=DURATION, sigma=0.05,
+                         init_params=tuple(float(v) for v in robot.space.gh10), **kw)
+
+
+def test_every_particle_walks_once_per_trial_with_its_own_push(coman):
+  opt = Optimizer(coman, _cfg(coman, trials=3))
+  _, u, x, push, *_ = opt._ask(opt.init())
+  x, push = np.asarray(x), np.asarray(push)
+  assert x.shape == (3 * 2 * 4, 20) and push.shape == (24,)
+  # trial-major: rows k*8 .. k*8+7 are the same 8 particles (2 runs x 4) for every trial k
+  for k in (1, 2):
+    np.testing.assert_array_equal(x[8 * k:8 * k + 8], x[:8])
+  assert len(np.unique(push)) == 24
+  assert np.std(push) == pytest.approx(coman.perturbation_speed, rel=0.6)
+
+
+def test_without_noise_two_trials_score_as_one(coman):
+  # No pushes, flat ground: both walks of a particle are the same walk, so the mean of two
+  # equals the single walk -- up to float32 rounding, which XLA does differently for a batch
+  # of 16 than of 8 and which a walker's chaos can grow within 3 s (here it moved one
+  # particle's fitness by 20%).  A wrong walk layout would move nearly all of them.
+  one = Optimizer(coman, _cfg(coman, trials=1, perturb=False, obstacles=False))
+  two = Optimizer(coman, _cfg(coman, trials=2, perturb=False, obstacles=False))
+  _, s1 = one.generation(one.init())
+  _, s2 = two.generation(two.init())
+  f1, f2 = np.asarray(s1.fitness), np.asarray(s2.fitness)
+  assert f1.shape == f2.shape == (2, 4) and np.all(np.isfinite(f2))
+  close = np.abs(f2 - f1) <= 0.03 * np.maximum(np.abs(f1), 1.0)
+  assert close.sum() >= 6, (f1, f2)
+
+
+def test_zero_trials_are_refused(coman):
+  with pytest.raises(ValueError, match="trials 0"):
+    Optimizer(coman, _cfg(coman, trials=0))
