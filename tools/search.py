@@ -33,7 +33,9 @@ def main(argv=None):
   ap.add_argument("--sigma", type=float, default=0.25)
   ap.add_argument("--init", default="gh10")
   ap.add_argument("--seed", type=int, default=0)
-  ap.add_argument("--generations", type=int, default=300)
+  ap.add_argument("--generations", type=int, default=None,
+                  help="generation budget [300]; with --resume, a new budget (a smaller one "
+                       "finishes the run now: re-evaluation and best.json)")
   ap.add_argument("--time-budget", type=float, default=None)
   ap.add_argument("--flat", action="store_true", help="search on flat ground (no bumps)")
   ap.add_argument("--no-pushes", action="store_true")
@@ -43,12 +45,18 @@ def main(argv=None):
   args = ap.parse_args(argv)
   robot = load_robot(args.robot)
   if args.resume:
-    run = Run(args.run_dir, None, resume=True)
+    cfg = None
+    if args.generations is not None:
+      import dataclasses, json, pathlib
+      from jaxwalk.run import config_from_json
+      saved = json.loads((pathlib.Path(args.run_dir) / "config.json").read_text())["config"]
+      cfg = dataclasses.replace(config_from_json(saved), generations=args.generations)
+    run = Run(args.run_dir, cfg, resume=True)
   else:
     x = load_params_file(args.init, robot.space)
     cfg = OptimizerConfig(robot=robot.name if robot.cfg.folder.parent.name == "robots" else str(robot.cfg.folder),
                           runs=tuple(RunSpec(None, args.seed + k) for k in range(args.instances)),
-                          popsize=args.popsize, generations=args.generations, duration=args.duration,
+                          popsize=args.popsize, generations=args.generations or 300, duration=args.duration,
                           sigma=args.sigma, init=args.init, init_params=tuple(float(v) for v in x),
                           reevaluations=args.reevaluations, obstacles=not args.flat,
                           perturb=not args.no_pushes, trials=args.trials)
