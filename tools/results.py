@@ -21,6 +21,8 @@ import pathlib
 import sys
 import tempfile
 
+import numpy as np
+
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from jaxwalk import evaluate as ev  # noqa: E402
@@ -43,6 +45,24 @@ COT_TARGET = {"nao": 20.0, "coman": 6.0, "walkman": 10.0, "atlas": 7.0}
 
 def _f(x, digits=2):
   return "-" if x is None else f"{x:.{digits}f}"
+
+
+def early_stance_knee(robot, x, duration: float = 20.0):
+  """(strikes, knee at heel strike, flexion within 0.2 s after it, lowest knee angle within
+  0.4 s) averaged over both legs' heel strikes after 4 s of a recorded walk [rad]."""
+  tr = R.rollout(robot, x, duration=duration, record=True)["trajectory"]
+  t, q, st, names = tr["time"], tr["qpos"], tr["stance"], list(tr["joint_names"])
+  n02, n04 = (int(round(w / (t[1] - t[0]))) for w in (0.2, 0.4))
+  rows = []
+  for i, side in enumerate("LR"):
+    k = q[:, names.index(f"knee_{side}")]
+    for s in np.where((st[1:, i] == 1) & (st[:-1, i] == 0))[0] + 1:
+      if t[s] >= 4.0 and s + n04 < len(t):
+        rows.append((k[s], k[s:s + n02].max() - k[s], k[s:s + n04].min()))
+  if not rows:
+    return None
+  a = np.mean(rows, axis=0)
+  return len(rows), float(a[0]), float(a[1]), float(a[2])
 
 
 def robot_section(name: str, pushes: int) -> str:
@@ -86,9 +106,19 @@ def robot_section(name: str, pushes: int) -> str:
   lines.append("Correlation of the cycle-averaged angle curves with the human means: " +
                ", ".join(f"{j} r = {_f(corr[j]['correlation'])} (RMSE {_f(corr[j]['rmse'], 1)} deg)"
                          for j in corr) + ".")
-  lines += ["", "Robustness (`jaxwalk evaluate`):", "", ev.table(ev.evaluate(robot, x, pushes=pushes)), ""]
+  knee = early_stance_knee(robot, x)
+  if knee is not None:
+    lines.append(f"Knee in early stance (mean over {knee[0]} heel strikes after 4 s): "
+                 f"{knee[1]:.2f} rad at heel strike, {knee[2]:+.3f} rad of further flexion in the "
+                 f"next 0.2 s (a human's knee flexes by about 0.25 rad), lowest in the first 0.4 s "
+                 f"{knee[3]:.2f} rad.")
+  table = ev.evaluate(robot, x, pushes=pushes)
+  lines += ["", "Robustness (`jaxwalk evaluate`):", "", ev.table(table), ""]
   cot = m["cost_of_transport"]
-  verdict = []
+  verdict = [f"{r['condition']} not survived" for r in table
+             if not r["survived"] and (r["condition"].startswith(("flat", "push")) or "0.02 L_R" in r["condition"])]
+  if knee is None or knee[2] < 0.05:
+    verdict.append("no knee flexion in early stance")
   if cot is not None and cot > COT_TARGET[name]:
     verdict.append(f"CoT {cot:.1f} is above the thesis's {COT_TARGET[name]:g}")
   for j in ("hip", "knee"):
