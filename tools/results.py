@@ -100,7 +100,7 @@ def robot_section(name: str, pushes: int) -> str:
   stops = m.get("stops", {})
   on = {j: v for j, v in stops.items() if v["share"] > 0}
   lines.append("Time on a joint stop (share of walking time, peak limit torque): " +
-               (", ".join(f"{j} {100 * v['share']:.0f}% ({v['peak_torque']:.0f} Nm)" for j, v in on.items())
+               (", ".join(f"{j} {100 * v['share']:.1f}% ({v['peak_torque']:.0f} Nm)" for j, v in on.items())
                 or "none") + ".")
   corr = data["match"]["angle"]
   lines.append("Correlation of the cycle-averaged angle curves with the human means: " +
