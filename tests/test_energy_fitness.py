@@ -106,3 +106,11 @@ def test_swing_knee_flexion_factor_by_hand():
   assert float(knee_factor(1.2, p)) == pytest.approx(1.0)       # beyond the target: full fitness
   assert float(knee_factor(0.0, p)) == pytest.approx(0.5)       # straight knees keep half
   assert knee_factor(0.0, p._replace(swing_knee_flexion=0.0)) == 1.0   # off
+
+
+def test_nao_searches_with_the_knee_term_and_the_others_without():
+  """The thesis proposed the swing-knee term for NAO only; robot.toml carries it to the fitness."""
+  from jaxwalk.fitness import params_for
+  from jaxwalk.robot import load_robot
+  assert params_for(load_robot("nao"), 15.0).swing_knee_flexion == pytest.approx(1.0)
+  assert params_for(load_robot("coman"), 15.0).swing_knee_flexion == 0.0
