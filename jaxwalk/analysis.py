@@ -288,6 +288,23 @@ def electric_proxy(torque, actuators) -> np.ndarray:
   return np.sum(np.asarray(torque)[:, col] ** 2, axis=1)
 
 
+def muscle_effort(traj: dict, t_start: float, s_max: float = 1.0, tol: float = 1e-3) -> dict:
+  """Where a walk's metabolic energy goes: per muscle, its share of all muscles' metabolic
+  energy after t_start (the end of initiation) and the share of that time its stimulation
+  sits at S_MAX (saturated).  A cost of transport far above the thesis's is read off here:
+  a muscle held at S_MAX through stance and swing is co-contraction the gait pays for."""
+  time = np.asarray(traj["time"], np.float64)
+  keep = time >= t_start
+  power = np.asarray(traj["muscle_power"], np.float64)[keep]
+  stim = np.asarray(traj["stim"], np.float64)[keep]
+  total = float(power.sum())
+  out = {}
+  for i, name in enumerate(traj["muscles"]):
+    out[name] = {"energy_share": float(power[:, i].sum() / total) if total > 0 else 0.0,
+                 "time_at_max": float(np.mean(stim[:, i] >= s_max - tol)) if len(stim) else 0.0}
+  return out
+
+
 def curve_match(robot_mean, human_mean) -> dict:
   """Pearson correlation and RMSE (units of the curves) of two cycle curves; None if undefined."""
   a, b = np.asarray(robot_mean, np.float64), np.asarray(human_mean, np.float64)

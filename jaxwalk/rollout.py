@@ -247,7 +247,7 @@ def trajectory_dict(robot: Robot, infos: walker.StepInfo, index: int = 0) -> dic
       "foot_force": take(infos.foot_force),     # (T, 2 feet, (Fx, Fz))
       "muscles": list(robot.muscle_names),
       "stim": take(infos.stim), "act": take(infos.act), "muscle_force": take(infos.muscle_force),
-      "metabolic_power": take(infos.metabolic_power),
+      "metabolic_power": take(infos.metabolic_power), "muscle_power": take(infos.muscle_power),
       "stance": take(infos.stance), "com": take(infos.com),
       "dt": robot.dt * RECORD_EVERY,
   }

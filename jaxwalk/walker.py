@@ -84,6 +84,7 @@ class StepInfo(NamedTuple):
   act: jax.Array            # (M,)
   muscle_force: jax.Array   # (M,)
   metabolic_power: jax.Array  # [W], all muscles
+  muscle_power: jax.Array   # (M,) [W] per muscle (where the metabolic energy goes)
   stance: jax.Array         # (2,) bool
   com: jax.Array            # (3,) absolute x
 
@@ -276,9 +277,10 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
 
   # Energy (after initiation), falling, bookkeeping.
-  power = jnp.sum(energy.metabolic_rate(stim, s.muscle.act, s.muscle.l_ce / robot.muscles.l_opt,
-                                        out.v_ce, out.f_ce, out.f_iso, robot.muscles.mass,
-                                        robot.muscles.lam))
+  muscle_power = energy.metabolic_rate(stim, s.muscle.act, s.muscle.l_ce / robot.muscles.l_opt,
+                                       out.v_ce, out.f_ce, out.f_iso, robot.muscles.mass,
+                                       robot.muscles.lam)
+  power = jnp.sum(muscle_power)
   com_x = obs.com[0] + shift
   fallen = fall.has_fallen(obs.pelvis[2], q[robot.dof["root_pitch"]], robot.fall)
   diverged = fall.has_diverged(qpos, qvel, robot.fall)
@@ -323,5 +325,5 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   info = StepInfo(
       time=t, qpos=s.qpos.at[0].add(shift), qvel=s.qvel, torque=t_load, torque_ref=torque_ref,
       limit_torque=t_limit, foot_force=obs.wrench[:, :2], stim=stim, act=s.muscle.act, muscle_force=out.force,
-      metabolic_power=power, stance=gait.stance, com=obs.com.at[0].add(shift))
+      metabolic_power=power, muscle_power=muscle_power, stance=gait.stance, com=obs.com.at[0].add(shift))
   return new, info

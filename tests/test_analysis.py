@@ -244,3 +244,17 @@ def test_sign_conventions_by_hand():
   assert (mom["hip"][0], mom["knee"][0], mom["ankle"][0]) == (4.0, -4.0, 4.0)
   assert A.human_torque(4.0, SCALE) == pytest.approx(0.1)     # 4 / 0.5 / 80
   assert A.electric_proxy(tau, ACTS)[0] == pytest.approx(48.0)
+
+
+def test_muscle_effort_by_hand():
+  """Two muscles, 1 W and 3 W after initiation: shares 1/4 and 3/4; the first saturated half
+  of that time; what happens before t_start does not count."""
+  time = np.arange(8) * 0.5                      # 0 .. 3.5 s, t_start 2 s keeps the last 4
+  power = np.array([[100.0, 100.0]] * 4 + [[1.0, 3.0]] * 4)
+  stim = np.array([[1.0, 1.0]] * 4 + [[1.0, 0.2], [0.9995, 0.5], [0.5, 0.5], [0.01, 0.99]])
+  e = A.muscle_effort({"time": time, "muscle_power": power, "stim": stim, "muscles": ["SOL_L", "TA_L"]},
+                      t_start=2.0)
+  assert e["SOL_L"]["energy_share"] == pytest.approx(0.25)
+  assert e["TA_L"]["energy_share"] == pytest.approx(0.75)
+  assert e["SOL_L"]["time_at_max"] == pytest.approx(0.5)   # 1.0 and 0.9995 (within 1e-3 of S_MAX)
+  assert e["TA_L"]["time_at_max"] == 0.0                    # 0.99 is not saturated

@@ -32,6 +32,9 @@ def test_single_rollout_metrics_and_trajectory(coman):
   early = tr["foot_force"][50:150, :, 1].sum(axis=1)
   assert early.mean() == pytest.approx(coman.weight, rel=0.05)
   assert np.all(tr["metabolic_power"] > 0)
+  # The per-muscle rates are the parts of that sum.
+  assert tr["muscle_power"].shape == (n, 22)
+  np.testing.assert_allclose(tr["muscle_power"].sum(axis=1), tr["metabolic_power"], rtol=1e-4)
 
 
 def test_batch_rows_are_independent_and_identical(coman):

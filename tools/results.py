@@ -25,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+from jaxwalk import analysis  # noqa: E402
 from jaxwalk import evaluate as ev  # noqa: E402
 from jaxwalk import report as rep  # noqa: E402
 from jaxwalk import rollout as R  # noqa: E402
@@ -47,10 +48,30 @@ def _f(x, digits=2):
   return "-" if x is None else f"{x:.{digits}f}"
 
 
-def early_stance_knee(robot, x, duration: float = 20.0):
+def recorded_walk(robot, x, duration: float = 20.0):
+  """One recorded walk: (early_stance_knee, muscle effort by muscle, both sides together)."""
+  tr = R.rollout(robot, x, duration=duration, record=True)["trajectory"]
+  effort = {}
+  for name, e in analysis.muscle_effort(tr, robot.cfg.init_duration, robot.reflex.s_max).items():
+    kind = name.rsplit("_", 1)[0]
+    d = effort.setdefault(kind, {"energy_share": 0.0, "time_at_max": []})
+    d["energy_share"] += e["energy_share"]
+    d["time_at_max"].append(e["time_at_max"])
+  effort = {k: {"energy_share": v["energy_share"], "time_at_max": float(np.mean(v["time_at_max"]))}
+            for k, v in effort.items()}
+  return early_stance_knee(tr), effort
+
+
+def effort_line(effort: dict) -> str:
+  top = sorted(effort.items(), key=lambda kv: -kv[1]["energy_share"])
+  return ("Where the metabolic energy goes (20 s walk after initiation, both sides together; "
+          "share of the energy, and of the time the stimulation sits at S_MAX): " +
+          ", ".join(f"{k} {100 * v['energy_share']:.0f}% ({100 * v['time_at_max']:.0f}%)" for k, v in top) + ".")
+
+
+def early_stance_knee(tr):
   """(strikes, knee at heel strike, flexion within 0.2 s after it, lowest knee angle within
   0.4 s) averaged over both legs' heel strikes after 4 s of a recorded walk [rad]."""
-  tr = R.rollout(robot, x, duration=duration, record=True)["trajectory"]
   t, q, st, names = tr["time"], tr["qpos"], tr["stance"], list(tr["joint_names"])
   n02, n04 = (int(round(w / (t[1] - t[0]))) for w in (0.2, 0.4))
   rows = []
@@ -106,12 +127,13 @@ def robot_section(name: str, pushes: int) -> str:
   lines.append("Correlation of the cycle-averaged angle curves with the human means: " +
                ", ".join(f"{j} r = {_f(corr[j]['correlation'])} (RMSE {_f(corr[j]['rmse'], 1)} deg)"
                          for j in corr) + ".")
-  knee = early_stance_knee(robot, x)
+  knee, effort = recorded_walk(robot, x)
   if knee is not None:
     lines.append(f"Knee in early stance (mean over {knee[0]} heel strikes after 4 s): "
                  f"{knee[1]:.2f} rad at heel strike, {knee[2]:+.3f} rad of further flexion in the "
                  f"next 0.2 s (a human's knee flexes by about 0.25 rad), lowest in the first 0.4 s "
                  f"{knee[3]:.2f} rad.")
+  lines.append(effort_line(effort))
   table = ev.evaluate(robot, x, pushes=pushes)
   lines += ["", "Robustness (`jaxwalk evaluate`):", "", ev.table(table), ""]
   cot = m["cost_of_transport"]
