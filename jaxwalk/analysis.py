@@ -35,6 +35,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from jaxwalk.geometry import LEG_MUSCLES
+
 CYCLE_POINTS = 101                     # 0, 1, ..., 100 % of the gait cycle, as Bovi's tables
 JOINTS = ("hip", "knee", "ankle")
 SIDES = ("L", "R")
@@ -289,20 +291,37 @@ def electric_proxy(torque, actuators) -> np.ndarray:
 
 
 def muscle_effort(traj: dict, t_start: float, s_max: float = 1.0, tol: float = 1e-3) -> dict:
-  """Where a walk's metabolic energy goes: per muscle, its share of all muscles' metabolic
-  energy after t_start (the end of initiation) and the share of that time its stimulation
-  sits at S_MAX (saturated).  A cost of transport far above the thesis's is read off here:
-  a muscle held at S_MAX through stance and swing is co-contraction the gait pays for."""
+  """Where a walk's metabolic energy goes, after t_start (the end of initiation).
+
+  Returns {"muscles": {name: {"energy_share", "time_at_max", "phase_share"}}, "phase_time"}:
+  a muscle's share of all muscles' metabolic energy, the share of the time its stimulation
+  sits at S_MAX, and, for a leg muscle, its energy share in each phase of its own leg (swing,
+  single support, double support); "phase_time" is the share of time each leg phase lasts,
+  averaged over the legs.  A cost of transport far above the thesis's is read off here: a
+  muscle held at S_MAX through a phase is co-contraction the gait pays for."""
   time = np.asarray(traj["time"], np.float64)
   keep = time >= t_start
   power = np.asarray(traj["muscle_power"], np.float64)[keep]
   stim = np.asarray(traj["stim"], np.float64)[keep]
+  stance = np.asarray(traj["stance"], bool)[keep]
   total = float(power.sum())
-  out = {}
-  for i, name in enumerate(traj["muscles"]):
-    out[name] = {"energy_share": float(power[:, i].sum() / total) if total > 0 else 0.0,
-                 "time_at_max": float(np.mean(stim[:, i] >= s_max - tol)) if len(stim) else 0.0}
-  return out
+  share = lambda e: float(e / total) if total > 0 else 0.0
+
+  def phases(i):
+    own, other = stance[:, i], stance[:, 1 - i]
+    return {"swing": ~own, "single": own & ~other, "double": own & other}
+
+  muscles = {}
+  for j, name in enumerate(traj["muscles"]):
+    e = {"energy_share": share(power[:, j].sum()),
+         "time_at_max": float(np.mean(stim[:, j] >= s_max - tol)) if len(stim) else 0.0}
+    side = name.rsplit("_", 1)[-1]
+    if name.split("_")[0] in LEG_MUSCLES and side in SIDES:
+      e["phase_share"] = {ph: share(power[m, j].sum()) for ph, m in phases(SIDES.index(side)).items()}
+    muscles[name] = e
+  phase_time = {ph: float(np.mean([phases(i)[ph].mean() for i in range(2)])) if len(stance) else 0.0
+                for ph in ("swing", "single", "double")}
+  return {"muscles": muscles, "phase_time": phase_time}
 
 
 def curve_match(robot_mean, human_mean) -> dict:

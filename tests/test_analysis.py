@@ -247,14 +247,20 @@ def test_sign_conventions_by_hand():
 
 
 def test_muscle_effort_by_hand():
-  """Two muscles, 1 W and 3 W after initiation: shares 1/4 and 3/4; the first saturated half
-  of that time; what happens before t_start does not count."""
+  """Two muscles of the left leg, 1 W and 3 W after initiation: shares 1/4 and 3/4; SOL
+  saturated half of that time; what happens before t_start does not count; the phases of
+  the left leg: swing, single support, double support, double support."""
   time = np.arange(8) * 0.5                      # 0 .. 3.5 s, t_start 2 s keeps the last 4
   power = np.array([[100.0, 100.0]] * 4 + [[1.0, 3.0]] * 4)
   stim = np.array([[1.0, 1.0]] * 4 + [[1.0, 0.2], [0.9995, 0.5], [0.5, 0.5], [0.01, 0.99]])
-  e = A.muscle_effort({"time": time, "muscle_power": power, "stim": stim, "muscles": ["SOL_L", "TA_L"]},
-                      t_start=2.0)
-  assert e["SOL_L"]["energy_share"] == pytest.approx(0.25)
-  assert e["TA_L"]["energy_share"] == pytest.approx(0.75)
-  assert e["SOL_L"]["time_at_max"] == pytest.approx(0.5)   # 1.0 and 0.9995 (within 1e-3 of S_MAX)
-  assert e["TA_L"]["time_at_max"] == 0.0                    # 0.99 is not saturated
+  stance = np.array([[1, 1]] * 4 + [[0, 1], [1, 0], [1, 1], [1, 1]])     # (L, R)
+  e = A.muscle_effort({"time": time, "muscle_power": power, "stim": stim, "stance": stance,
+                       "muscles": ["SOL_L", "TA_L"]}, t_start=2.0)
+  m = e["muscles"]
+  assert m["SOL_L"]["energy_share"] == pytest.approx(0.25)
+  assert m["TA_L"]["energy_share"] == pytest.approx(0.75)
+  assert m["SOL_L"]["time_at_max"] == pytest.approx(0.5)   # 1.0 and 0.9995 (within 1e-3 of S_MAX)
+  assert m["TA_L"]["time_at_max"] == 0.0                    # 0.99 is not saturated
+  assert m["TA_L"]["phase_share"] == pytest.approx({"swing": 3 / 16, "single": 3 / 16, "double": 6 / 16})
+  # L: swing 1/4, single 1/4, double 1/2; R: swing 1/4, single 1/4 (its own), double 1/2.
+  assert e["phase_time"] == pytest.approx({"swing": 0.25, "single": 0.25, "double": 0.5})

@@ -51,22 +51,37 @@ def _f(x, digits=2):
 def recorded_walk(robot, x, duration: float = 20.0):
   """One recorded walk: (early_stance_knee, muscle effort by muscle, both sides together)."""
   tr = R.rollout(robot, x, duration=duration, record=True)["trajectory"]
+  e = analysis.muscle_effort(tr, robot.cfg.init_duration, robot.reflex.s_max)
   effort = {}
-  for name, e in analysis.muscle_effort(tr, robot.cfg.init_duration, robot.reflex.s_max).items():
-    kind = name.rsplit("_", 1)[0]
-    d = effort.setdefault(kind, {"energy_share": 0.0, "time_at_max": []})
-    d["energy_share"] += e["energy_share"]
-    d["time_at_max"].append(e["time_at_max"])
-  effort = {k: {"energy_share": v["energy_share"], "time_at_max": float(np.mean(v["time_at_max"]))}
-            for k, v in effort.items()}
-  return early_stance_knee(tr), effort
+  for name, m in e["muscles"].items():
+    d = effort.setdefault(name.rsplit("_", 1)[0], {"energy_share": 0.0, "time_at_max": [], "phase_share": {}})
+    d["energy_share"] += m["energy_share"]
+    d["time_at_max"].append(m["time_at_max"])
+    for ph, v in m.get("phase_share", {}).items():
+      d["phase_share"][ph] = d["phase_share"].get(ph, 0.0) + v
+  for d in effort.values():
+    d["time_at_max"] = float(np.mean(d["time_at_max"]))
+  return early_stance_knee(tr), {"muscles": effort, "phase_time": e["phase_time"]}
+
+
+# Bovi 2011 (shared/human-gait/README.md): contralateral foot-off at 12.8 % and foot-strike at
+# 50.7 %, ipsilateral foot-off at 63.2 % of the cycle.
+HUMAN_PHASES = {"swing": 100 - 63.2, "single": 50.7 - 12.8, "double": 12.8 + 63.2 - 50.7}
 
 
 def effort_line(effort: dict) -> str:
-  top = sorted(effort.items(), key=lambda kv: -kv[1]["energy_share"])
+  top = sorted(effort["muscles"].items(), key=lambda kv: -kv[1]["energy_share"])
+  pt = effort["phase_time"]
+  phase_energy = {ph: sum(v.get("phase_share", {}).get(ph, 0.0) for v in effort["muscles"].values())
+                  for ph in pt}
   return ("Where the metabolic energy goes (20 s walk after initiation, both sides together; "
           "share of the energy, and of the time the stimulation sits at S_MAX): " +
-          ", ".join(f"{k} {100 * v['energy_share']:.0f}% ({100 * v['time_at_max']:.0f}%)" for k, v in top) + ".")
+          ", ".join(f"{k} {100 * v['energy_share']:.0f}% ({100 * v['time_at_max']:.0f}%)" for k, v in top) +
+          ".  Per leg, swing / single / double support take " +
+          " / ".join(f"{100 * pt[ph]:.0f}%" for ph in ("swing", "single", "double")) +
+          " of the time (human " + " / ".join(f"{HUMAN_PHASES[ph]:.0f}%" for ph in ("swing", "single", "double")) +
+          "); the leg muscles spend " + " / ".join(f"{100 * phase_energy[ph]:.0f}%" for ph in ("swing", "single", "double")) +
+          " of all the energy in them (the rest goes to the arms).")
 
 
 def early_stance_knee(tr):
