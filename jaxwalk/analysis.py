@@ -307,19 +307,17 @@ def muscle_effort(traj: dict, t_start: float, s_max: float = 1.0, tol: float = 1
   total = float(power.sum())
   share = lambda e: float(e / total) if total > 0 else 0.0
 
-  def phases(i):
-    own, other = stance[:, i], stance[:, 1 - i]
-    return {"swing": ~own, "single": own & ~other, "double": own & other}
-
+  phases = [{"swing": ~stance[:, i], "single": stance[:, i] & ~stance[:, 1 - i],
+             "double": stance[:, i] & stance[:, 1 - i]} for i in range(2)]
   muscles = {}
   for j, name in enumerate(traj["muscles"]):
     e = {"energy_share": share(power[:, j].sum()),
          "time_at_max": float(np.mean(stim[:, j] >= s_max - tol)) if len(stim) else 0.0}
     side = name.rsplit("_", 1)[-1]
     if name.split("_")[0] in LEG_MUSCLES and side in SIDES:
-      e["phase_share"] = {ph: share(power[m, j].sum()) for ph, m in phases(SIDES.index(side)).items()}
+      e["phase_share"] = {ph: share(power[m, j].sum()) for ph, m in phases[SIDES.index(side)].items()}
     muscles[name] = e
-  phase_time = {ph: float(np.mean([phases(i)[ph].mean() for i in range(2)])) if len(stance) else 0.0
+  phase_time = {ph: float(np.mean([leg[ph].mean() for leg in phases])) if len(stance) else 0.0
                 for ph in ("swing", "single", "double")}
   return {"muscles": muscles, "phase_time": phase_time}
 
