@@ -215,14 +215,26 @@ class Optimizer:
 
   def search_ground(self, s: OptState) -> Ground:
     """The ground of this generation's search: flat, or (cfg.obstacles) controller.toml's
-    row of small bumps at a phase drawn from the generation's key."""
+    row of small bumps at a phase drawn from the generation's key.  With several trials
+    each trial meets the row at its own phase (one ground per walk, trial-major like the
+    walks): where one generation's bumps fall decides a whole generation's fitness (a
+    CoMan search from its shipped gait saw generations where every walk fell within 4 s
+    next to ones where the best walked 60 s), so a particle's mean over phases is the
+    fairer score."""
     if not self.cfg.obstacles:
       return self.ground
     g = self.robot.gains
     period = g["search.bump_period"]
     key = jax.random.fold_in(s.key[0], s.generation)
-    phase = period * jax.random.uniform(key, (), jnp.float32)
-    return bumps(g["search.bump_height"], g["search.bump_half_width"], period, phase)
+    K = self.cfg.trials
+    if K == 1:   # (the draw of runs made before per-trial phases, so they resume alike)
+      phase = period * jax.random.uniform(key, (), jnp.float32)
+      return bumps(g["search.bump_height"], g["search.bump_half_width"], period, phase)
+    walks = self.n_runs * self.cfg.popsize
+    phase = jnp.repeat(period * jax.random.uniform(key, (K,), jnp.float32), walks)
+    full = lambda v: jnp.full((K * walks,), v, jnp.float32)
+    return bumps(full(g["search.bump_height"]), full(g["search.bump_half_width"]), full(period),
+                 phase, full(0.0))
 
   def _generation_impl(self, s: OptState):
     asked = self._ask(s)

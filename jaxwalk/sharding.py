@@ -82,22 +82,28 @@ def padded_size(batch: int, mesh: Mesh) -> int:
 def shard_batch(fn, mesh: Mesh):
   """fn(params (B, 20), ground, push (B,)) -> pytree (B, ...), run over the mesh.
 
-  Traceable (call it inside jit).  The result has the same leading size B as the input.
+  The ground is one for the batch (scalar fields) or one per walk (fields (B,)), which is
+  then split over the devices with the walks.  Traceable (call it inside jit).  The result
+  has the same leading size B as the input.
   """
-  sharded = jax.shard_map(fn, mesh=mesh, in_specs=(P(AXIS), P(), P(AXIS)), out_specs=P(AXIS),
-                          # mjx's internals carry no varying-axis annotations; every output
-                          # is per walk anyway (out_specs P(AXIS)), so the check adds nothing.
-                          check_vma=False)
   on_mesh = batch_sharding(mesh)
 
   def run(params, ground, push):
     b = params.shape[0]
+    per_walk = jnp.ndim(ground.height) == 1
     pad = padded_size(b, mesh) - b
+    grow = lambda a: jnp.concatenate([a, jnp.broadcast_to(a[-1:], (pad,) + a.shape[1:])])
     if pad:
-      params = jnp.concatenate([params, jnp.broadcast_to(params[-1:], (pad,) + params.shape[1:])])
-      push = jnp.concatenate([push, jnp.broadcast_to(push[-1:], (pad,))])
+      params, push = grow(params), grow(push)
+      if per_walk:
+        ground = jax.tree_util.tree_map(grow, ground)
     params = jax.lax.with_sharding_constraint(params, on_mesh)
     push = jax.lax.with_sharding_constraint(push, on_mesh)
+    g_spec = P(AXIS) if per_walk else P()
+    sharded = jax.shard_map(fn, mesh=mesh, in_specs=(P(AXIS), g_spec, P(AXIS)), out_specs=P(AXIS),
+                            # mjx's internals carry no varying-axis annotations; every output
+                            # is per walk anyway (out_specs P(AXIS)), so the check adds nothing.
+                            check_vma=False)
     out = sharded(params, ground, push)
     return jax.tree_util.tree_map(lambda a: a[:b], out) if pad else out
 

@@ -66,6 +66,24 @@ SCRIPT = textwrap.dedent("""
       s = f(x, rollout.flat_ground(), push)
       runs[n] = np.concatenate([np.asarray(s.qpos), np.asarray(s.qvel)], axis=1).tolist()
     out["short"] = runs
+    # The same walks, each on its own ground (bumps under the feet at ten phases): split
+    # over the devices with the walks, padded 10 -> 12; on 1 device each walk must match
+    # that walk run on its ground given as one ground for the batch.
+    from jaxwalk.contact import bumps
+    full = lambda v: jnp.full((10,), v, jnp.float32)
+    phase = jnp.linspace(-0.1, 0.1, 10, dtype=jnp.float32)
+    per_walk = bumps(full(0.01), full(0.03), full(0.3), phase, full(0.0))
+    own = {}
+    for n in (4, 1):
+      f = jax.jit(sharding.shard_batch(fn, sharding.make_mesh(n)))
+      s = f(x, per_walk, push)
+      own[n] = np.concatenate([np.asarray(s.qpos), np.asarray(s.qvel)], axis=1).tolist()
+    rows = []
+    for k in range(10):
+      s = f(x, bumps(0.01, 0.03, 0.3, phase[k]), push)
+      rows.append(np.concatenate([np.asarray(s.qpos), np.asarray(s.qvel)], axis=1)[k].tolist())
+    own["each"] = rows
+    out["own_ground"] = own
     print("RESULT " + json.dumps(out))
 """)
 
@@ -85,6 +103,10 @@ def test_four_devices_match_one():
   assert f4.shape == (2, 5)                      # the padding is dropped before tell
   short4, short1 = (np.asarray(out["short"][k]) for k in ("4", "1"))
   np.testing.assert_allclose(short4, short1, rtol=1e-5, atol=1e-5)
+  own4, own1, each = (np.asarray(out["own_ground"][k]) for k in ("4", "1", "each"))
+  np.testing.assert_allclose(own4, own1, rtol=1e-5, atol=1e-5)
+  np.testing.assert_allclose(own1, each, rtol=1e-5, atol=1e-5)
+  assert np.abs(own1 - short1).max() > 1e-4     # the bumps did reach the feet
   np.testing.assert_allclose(f4, f1, rtol=0.03, atol=1e-3)
   np.testing.assert_allclose(four["mean"], one["mean"], atol=0.02)
   assert four["steps"] == one["steps"] or abs(four["steps"] - one["steps"]) < 500

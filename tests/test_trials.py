@@ -44,3 +44,28 @@ def test_without_noise_two_trials_score_as_one(coman):
 def test_zero_trials_are_refused(coman):
   with pytest.raises(ValueError, match="trials 0"):
     Optimizer(coman, _cfg(coman, trials=0))
+
+
+def test_each_trial_meets_the_bumps_at_its_own_phase(coman):
+  opt = Optimizer(coman, _cfg(coman, trials=3))
+  g = opt.search_ground(opt.init())
+  period = coman.gains["search.bump_period"]
+  phase = np.asarray(g.phase)
+  assert phase.shape == (24,) and np.asarray(g.height).shape == (24,)
+  # trial-major like the walks: 8 walks (2 runs x 4 particles) per trial share one phase
+  blocks = phase.reshape(3, 8)
+  assert np.all(blocks == blocks[:, :1]) and len(np.unique(blocks[:, 0])) == 3
+  assert np.all((blocks >= 0.0) & (blocks < period))
+  np.testing.assert_allclose(np.asarray(g.height), coman.gains["search.bump_height"], rtol=1e-6)
+  # one trial keeps one ground for the generation (runs made before this resume alike)
+  one = Optimizer(coman, _cfg(coman, trials=1)).search_ground(opt.init())
+  assert np.ndim(one.phase) == 0
+
+
+def test_a_generation_over_per_trial_bumps_scores_every_particle(coman):
+  # One ground per walk goes through the device split with the walks (sharding.shard_batch).
+  opt = Optimizer(coman, _cfg(coman, trials=2))
+  s1, stats = opt.generation(opt.init())
+  f = np.asarray(stats.fitness)
+  assert f.shape == (2, 4) and np.all(np.isfinite(f)) and np.any(f > 0.0)
+  assert int(s1.generation) == 1
