@@ -290,6 +290,14 @@ def electric_proxy(torque, actuators) -> np.ndarray:
   return np.sum(np.asarray(torque)[:, col] ** 2, axis=1)
 
 
+def leg_phases(stance) -> list[dict]:
+  """Per leg (L, R), boolean masks over the samples of its own phase: "swing", "single"
+  (it alone in stance) and "double" (both in stance); stance (T, 2) from the state machine."""
+  stance = np.asarray(stance, bool)
+  return [{"swing": ~stance[:, i], "single": stance[:, i] & ~stance[:, 1 - i],
+           "double": stance[:, i] & stance[:, 1 - i]} for i in range(2)]
+
+
 def muscle_effort(traj: dict, t_start: float, s_max: float = 1.0, tol: float = 1e-3) -> dict:
   """Where a walk's metabolic energy goes, after t_start (the end of initiation).
 
@@ -307,8 +315,7 @@ def muscle_effort(traj: dict, t_start: float, s_max: float = 1.0, tol: float = 1
   total = float(power.sum())
   share = lambda e: float(e / total) if total > 0 else 0.0
 
-  phases = [{"swing": ~stance[:, i], "single": stance[:, i] & ~stance[:, 1 - i],
-             "double": stance[:, i] & stance[:, 1 - i]} for i in range(2)]
+  phases = leg_phases(stance)
   muscles = {}
   for j, name in enumerate(traj["muscles"]):
     e = {"energy_share": share(power[:, j].sum()),

@@ -232,9 +232,8 @@ class Optimizer:
       return bumps(g["search.bump_height"], g["search.bump_half_width"], period, phase)
     walks = self.n_runs * self.cfg.popsize
     phase = jnp.repeat(period * jax.random.uniform(key, (K,), jnp.float32), walks)
-    full = lambda v: jnp.full((K * walks,), v, jnp.float32)
-    return bumps(full(g["search.bump_height"]), full(g["search.bump_half_width"]), full(period),
-                 phase, full(0.0))
+    row = bumps(g["search.bump_height"], g["search.bump_half_width"], period)
+    return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, phase.shape), row)._replace(phase=phase)
 
   def _generation_impl(self, s: OptState):
     asked = self._ask(s)

@@ -6,7 +6,7 @@ Per muscle, over start..end (default: after initiation to the end of the walk or
 its share of all muscles' metabolic energy, in each phase of its leg (swing, single, double
 support) its energy share and the share of that phase's time its stimulation sits at S_MAX,
 and how often a second it switches from one bound (S_MIN or S_MAX) to the other (counted on
-the 5 ms record).  --trace adds every 50 ms the joint angles, each leg's state and foot
+the 5 ms record).  --trace adds every 50 ms (--every) the joint angles, each leg's state and foot
 load, and the stimulations.  The figures of docs/MODELLING.md ("Where the cost of transport
 goes") and of robots/*/params/README.md come from this script.
 """
@@ -44,6 +44,7 @@ def main(argv=None):
   ap.add_argument("--start", type=float, default=None, help="default: the end of initiation")
   ap.add_argument("--end", type=float, default=None, help="default: the end of the walk")
   ap.add_argument("--trace", action="store_true")
+  ap.add_argument("--every", type=float, default=0.05, help="seconds between --trace rows")
   args = ap.parse_args(argv)
   robot = load_robot(args.robot)
   out = R.rollout(robot, load_params_file(args.params, robot.space), duration=args.duration, record=True)
@@ -59,6 +60,7 @@ def main(argv=None):
         f"window {t0:g}-{t1:.2f} s")
   print("phase time per leg: " + ", ".join(f"{ph} {100 * effort['phase_time'][ph]:.0f}%" for ph in PHASES))
   print(f"{'muscle':8s} {'energy':>7s} " + " ".join(f"{ph + ' E/sat':>15s}" for ph in PHASES) + "  switches/s")
+  phases = analysis.leg_phases(stance)
   for j, name in enumerate(window["muscles"]):
     e = effort["muscles"][name]
     stim = window["stim"][:, j]
@@ -67,16 +69,14 @@ def main(argv=None):
       if "phase_share" not in e:
         cells.append(f"{'-':>15s}")
         continue
-      i = analysis.SIDES.index(name.rsplit("_", 1)[-1])
-      own, other = stance[:, i], stance[:, 1 - i]
-      m = {"swing": ~own, "single": own & ~other, "double": own & other}[ph]
+      m = phases[analysis.SIDES.index(name.rsplit("_", 1)[-1])][ph]
       sat = np.mean(stim[m] >= robot.reflex.s_max - 1e-3) if m.any() else 0.0
       cells.append(f"{100 * e['phase_share'][ph]:6.1f}%/{100 * sat:5.0f}%  ")
     sw = switches_per_second(stim, robot.reflex.s_min, robot.reflex.s_max, t1 - t0)
     print(f"{name:8s} {100 * e['energy_share']:6.1f}% " + " ".join(cells) + f"  {sw:6.1f}")
   if args.trace:
     names = list(tr["joint_names"])
-    every = max(1, int(round(0.05 / tr["dt"])))
+    every = max(1, int(round(args.every / tr["dt"])))
     print("t " + " ".join(f"{n:>9s}" for n in names) + "  stance L R  load L R  | stimulations "
           + " ".join(tr["muscles"]))
     for k in range(0, len(tr["time"]), every):
