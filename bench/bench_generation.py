@@ -21,9 +21,9 @@ import jax
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from jaxwalk.optimizer import Optimizer, OptimizerConfig, RunSpec  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
-from jaxwalk.run import device_description  # noqa: E402
+from jaxwalk.search.optimizer import Optimizer, OptimizerConfig, RunSpec  # noqa: E402
+from jaxwalk.sim.robot import load_robot  # noqa: E402
+from jaxwalk.search.run import device_description  # noqa: E402
 
 
 def main(argv=None):

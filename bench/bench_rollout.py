@@ -3,7 +3,7 @@
     python bench/bench_rollout.py [--batches 1,100] [--duration 3] [--repeats 5]
                                   [--compare REV | --compare-tree PATH] [--breakdown]
 
-Each measurement runs `jaxwalk.rollout.simulate` -- the jitted batched rollout the optimizer
+Each measurement runs `jaxwalk.sim.rollout.simulate` -- the jitted batched rollout the optimizer
 and the single-rollout API use, early stop included -- on B copies of the robot's shipped
 natural gait (robots/<robot>/params/natural.json of the tree being measured), which walks
 the whole duration, so every particle takes every step.  A child process per tree and
@@ -41,8 +41,8 @@ def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: b
   import jax
   import jax.numpy as jnp
   import numpy as np
-  from jaxwalk import rollout
-  from jaxwalk.robot import load_robot
+  from jaxwalk.sim import rollout
+  from jaxwalk.sim.robot import load_robot
   robot = load_robot(robot_name)
   shipped = pathlib.Path(root) / "robots" / robot_name / "params" / "natural.json"
   x = np.asarray([json.loads(shipped.read_text())["params"][n] for n in robot.space.names])

@@ -1,4 +1,4 @@
-"""Wall time of one jitted CoMan rollout through jaxwalk.rollout, compile included and not.
+"""Wall time of one jitted CoMan rollout through jaxwalk.sim.rollout, compile included and not.
 
     python bench/bench_single_rollout.py [--params robots/coman/params/natural.json] [--duration 60]
 
@@ -17,10 +17,10 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from jaxwalk import rollout as R  # noqa: E402
-from jaxwalk.params import load_params_file  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
-from jaxwalk.run import device_description  # noqa: E402
+from jaxwalk.sim import rollout as R  # noqa: E402
+from jaxwalk.assembly.params import load_params_file  # noqa: E402
+from jaxwalk.sim.robot import load_robot  # noqa: E402
+from jaxwalk.search.run import device_description  # noqa: E402
 
 
 def main(argv=None):

@@ -2,7 +2,7 @@
 
     python bench/hlo_kernels.py [--robot coman] [--batch 100]
 
-Compiles the batched rollout (jaxwalk.rollout's early-stopping loop of scans) and reads
+Compiles the batched rollout (jaxwalk.sim.rollout's early-stopping loop of scans) and reads
 the optimized HLO text: every instruction of the scan's while body that is not pure
 bookkeeping (parameter, tuple, get-tuple-element, bitcast, constant) becomes one kernel
 launch on a GPU (a fusion, a custom call such as a cuSOLVER factorization, a copy, ...).
@@ -66,8 +66,8 @@ def main(argv=None):
   ap.add_argument("--batch", type=int, default=100)
   args = ap.parse_args(argv)
   import jax.numpy as jnp
-  from jaxwalk import rollout
-  from jaxwalk.robot import load_robot
+  from jaxwalk.sim import rollout
+  from jaxwalk.sim.robot import load_robot
   robot = load_robot(args.robot)
   params = jnp.tile(jnp.asarray(robot.space.gh10, jnp.float32)[None], (args.batch, 1))
   fn = rollout._simulate_fn(robot, robot.steps(3.0))

@@ -156,8 +156,8 @@ def main(argv=None):
   args = ap.parse_args(argv)
   import jax.numpy as jnp
   import numpy as np
-  from jaxwalk import rollout
-  from jaxwalk.robot import load_robot
+  from jaxwalk.sim import rollout
+  from jaxwalk.sim.robot import load_robot
   robot = load_robot(args.robot)
   shipped = robot.cfg.folder / "params" / "natural.json"
   x = np.asarray([json.loads(shipped.read_text())["params"][n] for n in robot.space.names])

@@ -19,7 +19,7 @@ from typing import Optional
 import typer
 from typer.core import TyperGroup
 
-from jaxwalk.config import DEFAULT_ROBOT, ConfigError
+from jaxwalk.assembly.config import DEFAULT_ROBOT, ConfigError
 
 MAX_DURATION = 3600.0     # [s] simulated per walk
 MAX_SPEED = 5.0           # [m/s] target speeds are in (0, MAX_SPEED)
@@ -167,15 +167,15 @@ def rollout(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robo
   try:
     check_speed("--speed", speed)
     check_seed("--seed", seed)
-    from jaxwalk.params import load_params_file
-    from jaxwalk.robot import load_robot
+    from jaxwalk.assembly.params import load_params_file
+    from jaxwalk.sim.robot import load_robot
     r = load_robot(robot)
     x = load_params_file(params, r.space)
     check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
   import jax
-  from jaxwalk.rollout import rollout as run_rollout
+  from jaxwalk.sim.rollout import rollout as run_rollout
   key = None if seed is None else jax.random.PRNGKey(seed)
   out = run_rollout(r, x, target_speed=speed, duration=duration, key=key)
   if json_out:
@@ -216,7 +216,7 @@ class _Progress:
     self.console.print(text)
 
   def __call__(self, rows):
-    from jaxwalk.sweep import generation_summary
+    from jaxwalk.search.sweep import generation_summary
     if not rows:
       return
     s = generation_summary(rows)
@@ -260,7 +260,7 @@ def _run_optimizer(run, stop_after, time_budget, header: str, *, sweep: bool, ke
                        f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}")
     progress.print(f"wrote {run.dir / 'best.json'}")
     if sweep:
-      from jaxwalk.sweep import write_sweep
+      from jaxwalk.search.sweep import write_sweep
       progress.print("replaying every instance's best (one recorded batch) for its strides ...")
       path = write_sweep(run.dir, run.opt, results, write=run.writer)
       if run.writer:
@@ -289,14 +289,14 @@ def _summary_lines(data: dict) -> list[str]:
 
 
 def _init_vector(init: str, r) -> tuple:
-  from jaxwalk.params import load_params_file
+  from jaxwalk.assembly.params import load_params_file
   return tuple(float(v) for v in load_params_file(init, r.space))
 
 
 def _resume(run_dir, given: dict, generations, checkpoint_every, devices):
   """Re-open a run folder; options given on the command line must match its config."""
   import dataclasses
-  from jaxwalk.run import Run
+  from jaxwalk.search.run import Run
   run = Run(run_dir, None, resume=True, command=_command(), checkpoint_every=checkpoint_every,
             devices=devices)
   stored = dataclasses.asdict(run.cfg)
@@ -314,7 +314,7 @@ def _resume(run_dir, given: dict, generations, checkpoint_every, devices):
 def _robot_reference(r) -> str:
   """How a run's config names its robot: the name of a robot under robots/ (so the run
   resumes from any clone), else the folder's absolute path."""
-  from jaxwalk.config import ROBOTS_DIR
+  from jaxwalk.assembly.config import ROBOTS_DIR
   folder = r.cfg.folder
   return folder.name if (ROBOTS_DIR / folder.name).resolve() == folder.resolve() else str(folder)
 
@@ -323,7 +323,7 @@ def _new_config(r, targets, *, seed, repeats, popsize, generations, duration, si
                 reevaluations):
   """The resolved configuration of a new run: instance k of the len(targets) x repeats
   (target-major) gets seed `seed + k`, so every instance has its own random stream."""
-  from jaxwalk.optimizer import OptimizerConfig, RunSpec
+  from jaxwalk.search.optimizer import OptimizerConfig, RunSpec
   check_duration(duration, r)
   for v in targets:
     check_speed("--speed", v)
@@ -406,7 +406,7 @@ def sweep(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots
   sweeps/ROBOT/NAME/ (summary.json, summary.csv, speed.png, cot.png, stride.png, best/).
   """
   def targets(name):
-    from jaxwalk.sweep import default_name
+    from jaxwalk.search.sweep import default_name
     values = parse_speeds(speeds)
     folder = out or pathlib.Path("sweeps") / name / default_name(
         values, natural=natural, repeats=repeats, seed=0 if seed is None else seed)
@@ -424,14 +424,14 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
   """Create (or resume) a run folder and run it.  `targets(robot_name)` gives the target
   speeds (None for natural) and the default folder of a new run.  Every option is checked
   before anything is written."""
-  from jaxwalk.sharding import init_distributed
+  from jaxwalk.search.sharding import init_distributed
   init_distributed()
   try:
     check_run_options(popsize=popsize, generations=generations, sigma=sigma, seed=seed,
                       repeats=repeats, reevaluations=reevaluations,
                       checkpoint_every=checkpoint_every, stop_after=stop_after,
                       time_budget=time_budget, devices=devices)
-    from jaxwalk.run import Run, RunFinished
+    from jaxwalk.search.run import Run, RunFinished
     if resume is not None:
       if duration is not None and not math.isfinite(duration):
         raise ConfigError(f"--duration {duration}: must be a finite number of seconds")
@@ -448,7 +448,7 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
                           f"checkpoint, so it cannot go on to {generations}; start a new sweep "
                           "from one of its best files with --init") from None
     else:
-      from jaxwalk.robot import load_robot
+      from jaxwalk.sim.robot import load_robot
       r = load_robot(robot)
       speeds, folder = targets(r.name)
       cfg = _new_config(r, speeds, seed=0 if seed is None else seed, repeats=repeats,
@@ -474,9 +474,9 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
 def _params_source(source: str, robot_option: str | None):
   """(robot, params) from a params JSON (its 'robot' key picks the robot), 'mid'/'gh10', or a
   run folder (its best.json)."""
-  from jaxwalk.params import load_params_file
-  from jaxwalk.robot import load_robot
-  from jaxwalk.sweep import is_sweep
+  from jaxwalk.assembly.params import load_params_file
+  from jaxwalk.sim.robot import load_robot
+  from jaxwalk.search.sweep import is_sweep
   path = pathlib.Path(source)
   if path.is_dir():
     if is_sweep(path):
@@ -500,12 +500,12 @@ def _params_source(source: str, robot_option: str | None):
 def _compare_entries(source: str) -> list[tuple]:
   """(label, robot, params) rows of one --compare value: a params file or run folder, or a
   sweep folder (one row per target speed, see sweep.representatives)."""
-  from jaxwalk.sweep import is_sweep, representatives
+  from jaxwalk.search.sweep import is_sweep, representatives
   path = pathlib.Path(source)
   if not (path.is_dir() and is_sweep(path)):
     return [(source, *_params_source(source, None))]
-  from jaxwalk.params import NAMES
-  from jaxwalk.robot import load_robot
+  from jaxwalk.assembly.params import NAMES
+  from jaxwalk.sim.robot import load_robot
   rows = []
   for label, entry in representatives(path):
     r = load_robot(entry.get("robot") or DEFAULT_ROBOT)
@@ -530,7 +530,7 @@ def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or
     check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
-  from jaxwalk import report as rep
+  from jaxwalk.analysis import report as rep
   if others:
     page = rep.write_comparison([(source, r, x), *others], out, duration=duration)
   else:
@@ -553,7 +553,7 @@ def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', 
     check_seed("--seed", seed)
   except ConfigError as e:
     _fail(str(e))
-  from jaxwalk import evaluate as ev
+  from jaxwalk.analysis import evaluate as ev
   rows = ev.evaluate(r, x, pushes=pushes, seed=seed)
   if json_out:
     typer.echo(json.dumps(rows))
@@ -573,7 +573,7 @@ def demo(params: str = typer.Option(f"robots/{DEFAULT_ROBOT}/params/natural.json
     check_duration(duration, r)
   except ConfigError as e:
     _fail(str(e))
-  from jaxwalk.demo import run_demo
+  from jaxwalk.analysis.demo import run_demo
   typer.echo(f"replaying {params} on {r.name} for {duration:g} s")
   run_demo(r, x, out, duration=duration, echo=typer.echo)
 
@@ -588,7 +588,7 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
   From the latest checkpoint; of a finished sweep (checkpoints pruned), its re-evaluated result.
   """
   try:
-    from jaxwalk.run import snapshot_best
+    from jaxwalk.search.run import snapshot_best
     snaps = snapshot_best(run_dir)
     if not 0 <= run < len(snaps):
       raise ConfigError(f"--run {run}: {run_dir} holds runs 0..{len(snaps) - 1}")
@@ -616,7 +616,7 @@ def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF 
                 name: str = typer.Option(..., help="robot name (letters, digits, '-' and '_')"),
                 out: Optional[pathlib.Path] = typer.Option(None, help="robot folder to write [robots/NAME]")):
   """A robot folder (figures.json, robot.toml, MJCF) from a URDF (the thesis's Appendix A)."""
-  from jaxwalk.robot_folder import import_urdf as run_import
+  from jaxwalk.assembly.import_urdf import import_urdf as run_import
   try:
     folder, warnings = run_import(urdf, name, out)
   except ConfigError as e:

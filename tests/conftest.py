@@ -7,5 +7,5 @@ DURATION = 3.0
 
 @pytest.fixture(scope="session")
 def coman():
-  from jaxwalk.robot import load_robot
+  from jaxwalk.sim.robot import load_robot
   return load_robot("coman")

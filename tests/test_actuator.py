@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxwalk import actuator
+from jaxwalk.model import actuator
 
 # CoMan type 2 (HipPitch, KneePitch, FootPitch), Table B.2.
 J_M, K_R, BEMF, K_S, D_S = 0.1387, 6.175, 25.52, 395.46, 0.198

@@ -1,11 +1,11 @@
-"""Gait analysis (jaxwalk/analysis.py) on synthetic walks whose events and strides are known."""
+"""Gait analysis (jaxwalk/analysis/gait.py) on synthetic walks whose events and strides are known."""
 
 import math
 
 import numpy as np
 import pytest
 
-from jaxwalk import analysis as A
+from jaxwalk.analysis import gait as A
 
 DT = 0.005
 WEIGHT = 300.0            # [N] synthetic robot weight

@@ -9,8 +9,8 @@ from typer.testing import CliRunner
 
 from conftest import DURATION
 from jaxwalk import cli
-from jaxwalk.config import ROBOTS_DIR, ConfigError, load_robot_config
-from jaxwalk.params import load_params_file, space
+from jaxwalk.assembly.config import ROBOTS_DIR, ConfigError, load_robot_config
+from jaxwalk.assembly.params import load_params_file, space
 
 RUNNER = CliRunner()
 

@@ -4,8 +4,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxwalk import contact
-from jaxwalk.contact import ContactParams
+from jaxwalk.model import contact
+from jaxwalk.model.contact import ContactParams
 
 COMAN = ContactParams(k_z=81500.0, d_z=30.0, k_xy=8200.0, d_xy=30.0, mu=0.8, stiction_speed=0.01)
 

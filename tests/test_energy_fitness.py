@@ -5,8 +5,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxwalk import energy, fall
-from jaxwalk.fitness import FitnessParams, staged_fitness
+from jaxwalk.model import energy
+from jaxwalk.model import fall
+from jaxwalk.model.fitness import FitnessParams, staged_fitness
 
 FP = FitnessParams(d_min=15.0, duration=60.0, speed_sigma=0.1, v_margin=0.05, cot_sigma=10.0)
 
@@ -99,7 +100,7 @@ def test_falling_thresholds():
 
 
 def test_swing_knee_flexion_factor_by_hand():
-  from jaxwalk.fitness import FitnessParams, knee_factor
+  from jaxwalk.model.fitness import FitnessParams, knee_factor
   p = FitnessParams(d_min=15.0, duration=60.0, speed_sigma=0.1, v_margin=0.05, cot_sigma=10.0,
                     swing_knee_flexion=0.8)
   assert float(knee_factor(0.4, p)) == pytest.approx(0.75)      # half the target: 0.5 + 0.25
@@ -110,7 +111,7 @@ def test_swing_knee_flexion_factor_by_hand():
 
 def test_nao_searches_with_the_knee_term_and_the_others_without():
   """The thesis proposed the swing-knee term for NAO only; robot.toml carries it to the fitness."""
-  from jaxwalk.fitness import params_for
-  from jaxwalk.robot import load_robot
+  from jaxwalk.model.fitness import params_for
+  from jaxwalk.sim.robot import load_robot
   assert params_for(load_robot("nao"), 15.0).swing_knee_flexion == pytest.approx(1.0)
   assert params_for(load_robot("coman"), 15.0).swing_knee_flexion == 0.0

@@ -8,8 +8,9 @@ import pytest
 from typer.testing import CliRunner
 
 from conftest import DURATION
-from jaxwalk import cli, contact
-from jaxwalk import evaluate as ev
+from jaxwalk import cli
+from jaxwalk.model import contact
+from jaxwalk.analysis import evaluate as ev
 
 
 def test_conditions_scale_with_the_robot(coman):

@@ -6,9 +6,9 @@ import shutil
 import numpy as np
 import pytest
 
-from jaxwalk import scaling
-from jaxwalk.config import ROBOTS_DIR, ConfigError, load_controller_table, load_human_model
-from jaxwalk.robot import load_robot
+from jaxwalk.assembly import scaling
+from jaxwalk.assembly.config import ROBOTS_DIR, ConfigError, load_controller_table, load_human_model
+from jaxwalk.sim.robot import load_robot
 
 TABLE = load_controller_table()
 HUMAN = load_human_model()
@@ -64,7 +64,7 @@ def test_an_override_replaces_one_entry_and_an_unknown_one_is_refused(tmp_path):
 def test_soft_limits_are_the_human_ranges_with_scaled_spring_dampers(coman):
   # MODEL §4: a spring-damper beyond the musculoskeletal model's ranges (human.toml), human
   # k = 1000 Nm/rad, d = 50 Nm s/rad, scaled by l m and l m sqrt(l).
-  from jaxwalk.walker import _spring_limit
+  from jaxwalk.sim.walker import _spring_limit
   lm = coman.ratios.length * coman.ratios.mass
   assert coman.soft_stiffness == pytest.approx(1000.0 * lm)
   assert coman.soft_damping == pytest.approx(50.0 * lm * math.sqrt(coman.ratios.length))

@@ -3,8 +3,9 @@
 import jax.numpy as jnp
 import numpy as np
 
-from jaxwalk import delay, gait_state
-from jaxwalk.gait_state import GaitParams
+from jaxwalk.model import delay
+from jaxwalk.model import gait_state
+from jaxwalk.model.gait_state import GaitParams
 
 P = GaitParams(threshold=20.0, min_stance_steps=3, min_swing_steps=2, max_ankle=0.6)
 

@@ -6,8 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxwalk import geometry, scaling
-from jaxwalk.config import load_human_model
+from jaxwalk.model import geometry
+from jaxwalk.assembly import scaling
+from jaxwalk.assembly.config import load_human_model
 
 HUMAN = load_human_model()
 G = geometry.build(HUMAN.muscles)   # the unscaled human model

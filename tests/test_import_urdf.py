@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 import urdf_cases as C
 from jaxwalk import cli
-from jaxwalk.robot import load_robot
+from jaxwalk.sim.robot import load_robot
 
 DATA = pathlib.Path(__file__).parent / "data" / "urdf"
 RUNNER = CliRunner()

@@ -7,8 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxwalk import muscle
-from jaxwalk.muscle import HillConstants, MuscleParams
+from jaxwalk.model import muscle
+from jaxwalk.model.muscle import HillConstants, MuscleParams
 
 K = HillConstants()
 

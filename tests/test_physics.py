@@ -11,8 +11,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from jaxwalk import contact, physics, planar
-from jaxwalk.robot import load_robot
+from jaxwalk.model import contact
+from jaxwalk.sim import physics
+from jaxwalk.sim import planar
+from jaxwalk.sim.robot import load_robot
 
 ROBOT = load_robot("coman")
 PM = ROBOT.physics
@@ -148,8 +150,8 @@ def test_fences_do_not_change_the_walk():
   the walk's own chaos would grow the rounding differences)."""
   code = """
 import json, sys, numpy as np, jax.numpy as jnp
-from jaxwalk import rollout
-from jaxwalk.robot import load_robot
+from jaxwalk.sim import rollout
+from jaxwalk.sim.robot import load_robot
 r = load_robot("coman")
 s = rollout._simulate_fn(r, 100)(jnp.asarray([r.space.gh10], jnp.float32), rollout.flat_ground(),
                                  jnp.zeros((1,), jnp.float32))

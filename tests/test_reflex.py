@@ -5,8 +5,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxwalk import reflex
-from jaxwalk.reflex import LegSensors, ReflexConstants, ReflexParams
+from jaxwalk.model import reflex
+from jaxwalk.model.reflex import LegSensors, ReflexConstants, ReflexParams
 
 W = 300.0
 C = ReflexConstants(s_min=0.01, s_max=1.0, k_phi=2.0, weight=W)

@@ -1,4 +1,4 @@
-"""The gait report (jaxwalk/report.py): a synthetic walk with cycles, and a real walk that falls."""
+"""The gait report (jaxwalk/analysis/report.py): a synthetic walk with cycles, and a real walk that falls."""
 
 import json
 import re
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from conftest import DURATION
-from jaxwalk import analysis as A
-from jaxwalk import report
+from jaxwalk.analysis import gait as A
+from jaxwalk.analysis import report
 from test_analysis import PERIODS, synthetic_walk
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from conftest import DURATION
-from jaxwalk import rollout as R
-from jaxwalk.config import ROBOTS_DIR
-from jaxwalk.robot import load_robot
+from jaxwalk.sim import rollout as R
+from jaxwalk.assembly.config import ROBOTS_DIR
+from jaxwalk.sim.robot import load_robot
 
 ROBOTS = ("coman", "nao", "walkman", "atlas")
 

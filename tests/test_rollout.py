@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from conftest import DURATION
-from jaxwalk import rollout as R
-from jaxwalk.config import ConfigError
+from jaxwalk.sim import rollout as R
+from jaxwalk.assembly.config import ConfigError
 
 
 def test_mid_parameters_survive_initiation_and_take_a_swing(coman):

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from jaxwalk import scaling
-from jaxwalk.config import load_human_model
+from jaxwalk.assembly import scaling
+from jaxwalk.assembly.config import load_human_model
 
 HUMAN = load_human_model()
 ROBOTS = {"NAO": (0.33, 5.0), "CoMan": (0.52, 31.0), "WalkMan": (1.10, 142.0), "Atlas": (0.94, 172.0)}

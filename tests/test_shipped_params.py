@@ -9,9 +9,9 @@ import json
 
 import pytest
 
-from jaxwalk import rollout as R
-from jaxwalk.config import ROBOTS_DIR
-from jaxwalk.robot import load_robot
+from jaxwalk.sim import rollout as R
+from jaxwalk.assembly.config import ROBOTS_DIR
+from jaxwalk.sim.robot import load_robot
 
 SHIPPED = sorted(p for p in ROBOTS_DIR.glob("*/params/*.json")
                  if "commands" in json.loads(p.read_text()))

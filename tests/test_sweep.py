@@ -14,8 +14,8 @@ from typer.testing import CliRunner
 
 from conftest import DURATION
 from jaxwalk import cli
-from jaxwalk import sweep as S
-from jaxwalk.params import load_params_file
+from jaxwalk.search import sweep as S
+from jaxwalk.assembly.params import load_params_file
 
 RUNNER = CliRunner()
 ARGS = ["sweep", "--speeds", "0.5,0.7", "--natural", "--repeats", "2", "--popsize", "4",

@@ -21,9 +21,9 @@ import numpy as np
 SCRIPT = textwrap.dedent("""
     import json, sys, tempfile
     import jax, numpy as np
-    from jaxwalk.checkpoint import Checkpoints
-    from jaxwalk.optimizer import Optimizer, OptimizerConfig, RunSpec
-    from jaxwalk.robot import load_robot
+    from jaxwalk.search.checkpoint import Checkpoints
+    from jaxwalk.search.optimizer import Optimizer, OptimizerConfig, RunSpec
+    from jaxwalk.sim.robot import load_robot
 
     assert jax.device_count() == 4, jax.devices()
     robot = load_robot("coman")
@@ -53,7 +53,8 @@ SCRIPT = textwrap.dedent("""
         out["restored_on_1"] = all(jax.tree_util.tree_leaves(same))
         out["restored_devices"] = len(restored.es.mean.sharding.device_set)
     # The same 10 walks for 60 steps, sharded over 4 devices and on 1.
-    from jaxwalk import rollout, sharding
+    from jaxwalk.sim import rollout
+    from jaxwalk.search import sharding
     import jax.numpy as jnp
     x = jnp.asarray(np.tile(robot.space.gh10, (10, 1)) * (1 + 0.01 * np.arange(10)[:, None] / 10),
                     jnp.float32)
@@ -69,7 +70,7 @@ SCRIPT = textwrap.dedent("""
     # The same walks, each on its own ground (bumps under the feet at ten phases): split
     # over the devices with the walks, padded 10 -> 12; on 1 device each walk must match
     # that walk run on its ground given as one ground for the batch.
-    from jaxwalk.contact import bumps
+    from jaxwalk.model.contact import bumps
     full = lambda v: jnp.full((10,), v, jnp.float32)
     phase = jnp.linspace(-0.1, 0.1, 10, dtype=jnp.float32)
     per_walk = bumps(full(0.01), full(0.03), full(0.3), phase, full(0.0))

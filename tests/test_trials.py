@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import DURATION
-from jaxwalk.optimizer import Optimizer, OptimizerConfig, RunSpec
+from jaxwalk.search.optimizer import Optimizer, OptimizerConfig, RunSpec
 
 
 def _cfg(robot, **kw):

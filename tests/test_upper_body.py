@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import DURATION
-from jaxwalk import rollout as R
-from jaxwalk.upper_body import arm_stimulations
+from jaxwalk.sim import rollout as R
+from jaxwalk.model.upper_body import arm_stimulations
 
 
 @pytest.fixture(scope="module")

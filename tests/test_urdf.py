@@ -1,4 +1,4 @@
-"""The URDF reader (jaxwalk/urdf.py, thesis Appendix A).
+"""The URDF reader (jaxwalk/assembly/urdf.py, thesis Appendix A).
 
 NAO and Atlas against the figures of ../shared/robot-data (copied into tests/data/urdf),
 synthetic robots against figures computed by hand, and bad input against UrdfError.
@@ -11,7 +11,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from jaxwalk.urdf import UrdfError, figures_from_urdf
+from jaxwalk.assembly.urdf import UrdfError, figures_from_urdf
 import urdf_cases as C
 
 DATA = pathlib.Path(__file__).parent / "data" / "urdf"

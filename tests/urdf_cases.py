@@ -47,7 +47,7 @@ class Hinge(NamedTuple):
 
 
 def rpy_matrix(rpy):
-  """URDF roll-pitch-yaw, written out independently of jaxwalk.urdf."""
+  """URDF roll-pitch-yaw, written out independently of jaxwalk.assembly.urdf."""
   r, p, y = rpy
   rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
   ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])

@@ -15,8 +15,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from jaxwalk import rollout as R  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
+from jaxwalk.sim import rollout as R  # noqa: E402
+from jaxwalk.sim.robot import load_robot  # noqa: E402
 
 
 def main(argv=None):

@@ -25,14 +25,14 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from jaxwalk import analysis  # noqa: E402
-from jaxwalk import evaluate as ev  # noqa: E402
-from jaxwalk import report as rep  # noqa: E402
-from jaxwalk import rollout as R  # noqa: E402
-from jaxwalk.config import ROBOTS_DIR  # noqa: E402
-from jaxwalk.params import load_params_file  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
-from jaxwalk.run import device_description  # noqa: E402
+from jaxwalk.analysis import gait as analysis  # noqa: E402
+from jaxwalk.analysis import evaluate as ev  # noqa: E402
+from jaxwalk.analysis import report as rep  # noqa: E402
+from jaxwalk.sim import rollout as R  # noqa: E402
+from jaxwalk.assembly.config import ROBOTS_DIR  # noqa: E402
+from jaxwalk.assembly.params import load_params_file  # noqa: E402
+from jaxwalk.sim.robot import load_robot  # noqa: E402
+from jaxwalk.search.run import device_description  # noqa: E402
 
 # MODEL.md §12, natural speed, three stages (cluster figures in brackets).
 THESIS = {

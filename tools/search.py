@@ -17,10 +17,10 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from jaxwalk.optimizer import OptimizerConfig, RunSpec  # noqa: E402
-from jaxwalk.params import load_params_file  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
-from jaxwalk.run import Run  # noqa: E402
+from jaxwalk.search.optimizer import OptimizerConfig, RunSpec  # noqa: E402
+from jaxwalk.assembly.params import load_params_file  # noqa: E402
+from jaxwalk.sim.robot import load_robot  # noqa: E402
+from jaxwalk.search.run import Run  # noqa: E402
 
 
 def main(argv=None):
@@ -48,7 +48,7 @@ def main(argv=None):
     cfg = None
     if args.generations is not None:
       import dataclasses, json, pathlib
-      from jaxwalk.run import config_from_json
+      from jaxwalk.search.run import config_from_json
       saved = json.loads((pathlib.Path(args.run_dir) / "config.json").read_text())["config"]
       cfg = dataclasses.replace(config_from_json(saved), generations=args.generations)
     run = Run(args.run_dir, cfg, resume=True)

@@ -1,5 +1,5 @@
 """Copy one run's result out of a finished run folder's best.json into a params file, after
-checking that a plain replay (`jaxwalk.rollout.rollout`, one walk, as tests/test_shipped_params.py
+checking that a plain replay (`jaxwalk.sim.rollout.rollout`, one walk, as tests/test_shipped_params.py
 does it) gives the walk best.json recorded.
 
     python tools/ship_params.py RUN_DIR INDEX robots/<robot>/params/natural.json [--replay-metrics]
@@ -31,8 +31,8 @@ def main(argv):
   if len(argv) != 4:
     print(__doc__.splitlines()[3].strip())
     return 2
-  from jaxwalk import rollout as R
-  from jaxwalk.robot import load_robot
+  from jaxwalk.sim import rollout as R
+  from jaxwalk.sim.robot import load_robot
   run_dir, index, out = pathlib.Path(argv[1]), int(argv[2]), pathlib.Path(argv[3])
   best = json.loads((run_dir / "best.json").read_text())
   runs = best["runs"] if "runs" in best else [best]
@@ -46,7 +46,7 @@ def main(argv):
     entry["metrics_in_run"] = stored
     entry["metrics"] = {k: (v.item() if hasattr(v, "item") else v) for k, v in replay.items()
                         if k in stored}
-    entry["metrics_note"] = ("metrics: a one-walk replay (jaxwalk.rollout.rollout) on "
+    entry["metrics_note"] = ("metrics: a one-walk replay (jaxwalk.sim.rollout.rollout) on "
                              + entry.get("device", "?") + "; metrics_in_run: the same parameters "
                              "walked in the run's batch of re-evaluations, which float32 rounding "
                              "sent a slightly different way")

@@ -21,10 +21,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from jaxwalk import analysis  # noqa: E402
-from jaxwalk import rollout as R  # noqa: E402
-from jaxwalk.params import load_params_file  # noqa: E402
-from jaxwalk.robot import load_robot  # noqa: E402
+from jaxwalk.analysis import gait as analysis  # noqa: E402
+from jaxwalk.sim import rollout as R  # noqa: E402
+from jaxwalk.assembly.params import load_params_file  # noqa: E402
+from jaxwalk.sim.robot import load_robot  # noqa: E402
 
 PHASES = ("swing", "single", "double")
 

@@ -35,7 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from jaxwalk.geometry import LEG_MUSCLES
+from jaxwalk.model.geometry import LEG_MUSCLES
 
 CYCLE_POINTS = 101                     # 0, 1, ..., 100 % of the gait cycle, as Bovi's tables
 JOINTS = ("hip", "knee", "ankle")
@@ -53,7 +53,7 @@ HUMAN_EVENTS = {"opposite_toe_off": 12.8, "opposite_heel_strike": 50.7, "toe_off
 # Adult natural-speed walking (Bovi 2011 'Parameters' sheet, via the human-gait README).
 HUMAN_GAIT = {"speed": 1.22, "stride_length": {"mean": 1.33, "sd": 0.12},
               "stride_period": {"mean": 1.10, "sd": 0.10}}
-HUMAN_CSV = pathlib.Path(__file__).parent / "data" / "human_gait_bovi2011.csv"
+HUMAN_CSV = pathlib.Path(__file__).resolve().parent.parent / "data" / "human_gait_bovi2011.csv"
 # Human mean curve column of each compared quantity; the ankle uses the +20 deg column
 # (README "ankle caveat"), because jaxwalk's ankle is 0 with the sole square to the shank.
 HUMAN_COLUMNS = {

@@ -31,10 +31,10 @@ import jax.numpy as jnp
 import numpy as np
 from evosax.algorithms import CMA_ES
 
-from jaxwalk import rollout as rollout_mod
-from jaxwalk import sharding
-from jaxwalk.contact import Ground, bumps, flat_ground
-from jaxwalk.robot import Robot
+from jaxwalk.sim import rollout as rollout_mod
+from jaxwalk.search import sharding
+from jaxwalk.model.contact import Ground, bumps, flat_ground
+from jaxwalk.sim.robot import Robot
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,10 +122,10 @@ class Optimizer:
     self.mesh = sharding.make_mesh(devices)
     self.replicated = sharding.replicated(self.mesh)
     self._simulate = sharding.shard_batch(rollout_mod._simulate_fn(robot, self.n_steps), self.mesh)
-    self._init = jax.jit(self._init_impl, out_shardings=self.replicated)
-    self._generation = jax.jit(self._generation_impl, out_shardings=self.replicated)
-    self._evaluate = jax.jit(self._evaluate_impl, out_shardings=self.replicated)
-    self._record = jax.jit(self._record_impl, out_shardings=self.replicated)
+    self._init = jax.jit(self._init_fn, out_shardings=self.replicated)
+    self._generation = jax.jit(self._generation_fn, out_shardings=self.replicated)
+    self._evaluate = jax.jit(self._evaluate_fn, out_shardings=self.replicated)
+    self._record = jax.jit(self._record_fn, out_shardings=self.replicated)
 
   @property
   def n_devices(self) -> int:
@@ -144,7 +144,7 @@ class Optimizer:
     call without inputs, so that every host of a multi-host run holds the same)."""
     return self._init()
 
-  def _init_impl(self) -> OptState:
+  def _init_fn(self) -> OptState:
     start = np.asarray(self.cfg.init_params if self.cfg.init_params else self.robot.space.gh10)
     mean = jnp.asarray(self.robot.space.to_unit(start), jnp.float32)
     keys = jnp.stack([jax.random.PRNGKey(r.seed) for r in self.cfg.runs])
@@ -235,7 +235,7 @@ class Optimizer:
     row = bumps(g["search.bump_height"], g["search.bump_half_width"], period)
     return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, phase.shape), row)._replace(phase=phase)
 
-  def _generation_impl(self, s: OptState):
+  def _generation_fn(self, s: OptState):
     asked = self._ask(s)
     _, _, x, push, *_ = asked
     states = self._simulate(x, self.search_ground(s), push)
@@ -247,7 +247,7 @@ class Optimizer:
     return self._generation(self.place(s))
 
   # -- batches of single walks (re-evaluation, recorded replays) --------------------------
-  def _evaluate_impl(self, x, push, target, has):
+  def _evaluate_fn(self, x, push, target, has):
     states = self._simulate(x, self.ground, push)
     return rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has)
 
@@ -267,7 +267,7 @@ class Optimizer:
     """Host arrays replicated over the mesh (what a multi-host jit call needs)."""
     return jax.device_put(arrays, self.replicated)
 
-  def _record_impl(self, x, push, target, has):
+  def _record_fn(self, x, push, target, has):
     fn = rollout_mod._record_fn(self.robot, self.n_steps, rollout_mod.RECORD_EVERY)
     states, infos = sharding.shard_batch(fn, self.mesh)(x, self.ground, push)
     return rollout_mod.metrics(self.robot, states, self.cfg.duration, target, has), infos

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from jaxwalk.geometry import LEG_MUSCLES
+from jaxwalk.model.geometry import LEG_MUSCLES
 
 
 class ReflexParams(NamedTuple):

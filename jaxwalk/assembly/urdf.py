@@ -57,7 +57,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from jaxwalk.config import ConfigError
+from jaxwalk.assembly.config import ConfigError
 
 # A joint axis counts as "about y" when |axis . y| reaches this at the nominal pose.  Legs and
 # torso are built with exact pitch axes on every robot we know; arms less so (WALK-MAN's
@@ -1398,7 +1398,7 @@ def _assemble(urdf, name, values, zero, nominal, skel, feet, warnings) -> dict:
   return {
       "robot": name or urdf.name,
       "source": {"path": str(urdf.path), "file": urdf.path.name, "sha256": digest,
-                 "urdf_robot_name": urdf.name, "reader": "jaxwalk.urdf.figures_from_urdf"},
+                 "urdf_robot_name": urdf.name, "reader": "jaxwalk.assembly.urdf.figures_from_urdf"},
       "conventions": CONVENTIONS,
       "recommended_segment_set": "segments_model_A_nominal_pose",
       "total_mass_kg": _clean(body.mass),

@@ -33,11 +33,11 @@ from typing import Callable
 import jax
 import numpy as np
 
-from jaxwalk import params as params_mod
-from jaxwalk.checkpoint import Checkpoints
-from jaxwalk.config import ConfigError
-from jaxwalk.optimizer import GenerationStats, OptimizerConfig, Optimizer, RunSpec
-from jaxwalk.robot import load_robot
+from jaxwalk.assembly import params as params_mod
+from jaxwalk.search.checkpoint import Checkpoints
+from jaxwalk.assembly.config import ConfigError
+from jaxwalk.search.optimizer import GenerationStats, OptimizerConfig, Optimizer, RunSpec
+from jaxwalk.sim.robot import load_robot
 
 PACKAGES = ("jaxwalk", "jax", "jaxlib", "mujoco", "mujoco-mjx", "evosax", "optax", "orbax-checkpoint",
             "numpy")
@@ -164,7 +164,7 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
     latest = ckpt.latest()
     if latest is None:
       raise ConfigError(f"{run_dir}: no checkpoint yet")
-    state, _ = ckpt.restore(latest, opt.init(), cfg.identity())
+    state, _ = ckpt.restore(latest, opt.init(), cfg.identity(), LEGACY_DEFAULTS)
   finally:
     ckpt.close()
   best, mean = opt.best_params(state), opt.mean_params(state)
@@ -249,7 +249,7 @@ class Run:
     self.state = self.opt.init()
     latest = self.ckpt.latest()
     if resume and latest is not None:
-      self.state, _ = self.ckpt.restore(latest, self.state, self.cfg.identity())
+      self.state, _ = self.ckpt.restore(latest, self.state, self.cfg.identity(), LEGACY_DEFAULTS)
     elif not resume and latest is not None:
       raise ConfigError(f"{self.dir}/checkpoints already holds checkpoints")
     if self.writer:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from jaxwalk.config import HumanModel, MuscleSpec
+from jaxwalk.assembly.config import HumanModel, MuscleSpec
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,8 +14,8 @@ import pathlib
 import tomllib
 from typing import Any
 
-PACKAGE_DATA = pathlib.Path(__file__).parent / "data"
-ROBOTS_DIR = pathlib.Path(__file__).resolve().parent.parent / "robots"
+PACKAGE_DATA = pathlib.Path(__file__).resolve().parent.parent / "data"
+ROBOTS_DIR = pathlib.Path(__file__).resolve().parents[2] / "robots"
 DEFAULT_ROBOT = "coman"   # the command line's robot when none is named (robots/coman)
 
 LEG_JOINTS = ("hip", "knee", "ankle")
@@ -228,7 +228,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
   mjcf = folder / rob.string("mjcf")
   if require_mjcf and not mjcf.is_file():
     raise ConfigError(f"{path} [robot]: mjcf: file {mjcf} does not exist "
-                      f"(write it with: python -m jaxwalk.mjcf {folder})")
+                      f"(write it with: python -m jaxwalk.assembly.mjcf {folder})")
   figures = folder / rob.string("figures")
   if not require_mjcf and not figures.is_file():
     raise ConfigError(f"{path} [robot]: figures: file {figures} does not exist")

@@ -25,9 +25,19 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxwalk import (actuator, contact, delay, energy, fall, gait_state, geometry,
-                     initiation, muscle, physics, reflex, upper_body)
-from jaxwalk.geometry import LEG_MUSCLES
+from jaxwalk.model import actuator
+from jaxwalk.model import contact
+from jaxwalk.model import delay
+from jaxwalk.model import energy
+from jaxwalk.model import fall
+from jaxwalk.model import gait_state
+from jaxwalk.model import geometry
+from jaxwalk.model import initiation
+from jaxwalk.model import muscle
+from jaxwalk.sim import physics
+from jaxwalk.model import reflex
+from jaxwalk.model import upper_body
+from jaxwalk.model.geometry import LEG_MUSCLES
 
 # Sensor sample layout: per leg (L then R) 7 forces F/F_max, 7 lengths l_ce/l_opt, knee
 # angle, knee rate, foot load; then pelvis pitch and pitch rate.

@@ -25,8 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxwalk import rollout
-from jaxwalk.contact import Ground
+from jaxwalk.sim import rollout
+from jaxwalk.model.contact import Ground
 
 BUMP_HEIGHTS = (0.02, 0.04, 0.06)   # fractions of L_R
 SLOPES = (0.02, -0.02)

@@ -1,6 +1,6 @@
 """A robot, loaded once: its config, MJCF, scaled muscles, gains and every index the step needs.
 
-`load_robot("coman")` reads robots/coman/robot.toml and its MJCF (written by jaxwalk.mjcf
+`load_robot("coman")` reads robots/coman/robot.toml and its MJCF (written by jaxwalk.assembly.mjcf
 from the folder's figures), scales the human muscles and the human-scale controller
 constants of jaxwalk/data/controller.toml to the robot (scaling.py, MODEL.md §2), designs
 the low-level SEA controllers (actuator.py), places the robot on the ground in its
@@ -21,15 +21,19 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from jaxwalk import actuator, geometry, initiation, physics, scaling
-from jaxwalk.config import (ARM_JOINTS, ConfigError, HumanModel, RobotConfig,
+from jaxwalk.model import actuator
+from jaxwalk.model import geometry
+from jaxwalk.model import initiation
+from jaxwalk.sim import physics
+from jaxwalk.assembly import scaling
+from jaxwalk.assembly.config import (ARM_JOINTS, ConfigError, HumanModel, RobotConfig,
                             load_controller_table, load_human_model, load_robot_config)
-from jaxwalk.contact import ContactParams
-from jaxwalk.fall import FallParams
-from jaxwalk.gait_state import GaitParams
-from jaxwalk.muscle import HillConstants, MuscleParams
-from jaxwalk.params import ParamSpace, space
-from jaxwalk.reflex import ReflexConstants
+from jaxwalk.model.contact import ContactParams
+from jaxwalk.model.fall import FallParams
+from jaxwalk.model.gait_state import GaitParams
+from jaxwalk.model.muscle import HillConstants, MuscleParams
+from jaxwalk.assembly.params import ParamSpace, space
+from jaxwalk.model.reflex import ReflexConstants
 
 GRAVITY = 9.81
 ROOT_JOINTS = ("root_x", "root_z", "root_pitch")
@@ -158,7 +162,7 @@ def _check_model(m: mujoco.MjModel, path: pathlib.Path, cfg: RobotConfig, acts: 
   if missing:
     raise ConfigError(f"{path}: missing joints {', '.join(missing)} (robot.toml [model] asks for "
                       f"trunk_joint = {str(cfg.trunk_joint).lower()}, arms = {str(cfg.arms).lower()}; "
-                      f"regenerate it with python -m jaxwalk.mjcf {cfg.folder})")
+                      f"regenerate it with python -m jaxwalk.assembly.mjcf {cfg.folder})")
   extra = [n for n in names if n not in needed]
   if extra:
     raise ConfigError(f"{path}: unexpected joints {', '.join(extra)} (the model is planar; "
@@ -276,7 +280,7 @@ def _load(folder: str) -> Robot:
                     min_swing_steps=int(round(cfg.min_swing * dscale / cfg.dt)),
                     max_ankle=cfg.max_ankle_for_stance)
   weight = mass * GRAVITY
-  from jaxwalk import walker  # the sensor layout lives with the step that fills it
+  from jaxwalk.sim import walker  # the sensor layout lives with the step that fills it
   delays = walker.sensor_delays(human, tscale, cfg.dt)
   g = gains
   pose = np.array([qpos0[[dof[f"hip_{s}"], dof[f"knee_{s}"], dof[f"ankle_{s}"]]] for s in "LR"])
@@ -322,5 +326,5 @@ def _load(folder: str) -> Robot:
 
 def load_robot(robot: str | pathlib.Path) -> Robot:
   """The robot named under robots/ or at a folder path (cached: loaded once per folder)."""
-  from jaxwalk.config import resolve_robot_dir
+  from jaxwalk.assembly.config import resolve_robot_dir
   return _load(str(resolve_robot_dir(robot)))

@@ -14,7 +14,7 @@ import pathlib
 import jax
 import orbax.checkpoint as ocp
 
-from jaxwalk.config import ConfigError
+from jaxwalk.assembly.config import ConfigError
 
 
 class Checkpoints:
@@ -32,8 +32,12 @@ class Checkpoints:
         state=ocp.args.StandardSave(state), meta=ocp.args.JsonSave(meta)), force=True)
     self.manager.wait_until_finished()
 
-  def restore(self, generation: int, like_state, identity: dict):
-    """(state, meta) of checkpoint `generation`, shaped like `like_state`."""
+  def restore(self, generation: int, like_state, identity: dict, defaults: dict | None = None):
+    """(state, meta) of checkpoint `generation`, shaped like `like_state`.
+
+    defaults: identity fields added after older checkpoints were written, with the value
+    those checkpoints had.
+    """
     where = self.folder / str(generation)
     try:
       meta = self.manager.restore(generation, args=ocp.args.Composite(
@@ -42,8 +46,7 @@ class Checkpoints:
       raise ConfigError(f"checkpoint {where} is unreadable ({_first_line(e)})") from None
     saved = (meta or {}).get("identity")
     if saved is not None:
-      from jaxwalk.run import LEGACY_DEFAULTS
-      saved = {**LEGACY_DEFAULTS, **saved}
+      saved = {**(defaults or {}), **saved}
     if saved != identity:
       diff = sorted(k for k in set(saved or {}) | set(identity)
                     if (saved or {}).get(k) != identity.get(k))

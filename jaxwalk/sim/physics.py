@@ -33,10 +33,22 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from mujoco import mjx
-from mujoco.mjx._src import smooth
 
-from jaxwalk import contact, planar
+from jaxwalk.model import contact
+from jaxwalk.sim import planar
+
+
+def _import_mjx():
+  # mujoco.mjx prints "Failed to import mujoco_warp" on every import when the optional warp
+  # backend is absent; jaxwalk never uses it, so that line is only noise on stdout.
+  import contextlib
+  import io
+  with contextlib.redirect_stdout(io.StringIO()):
+    from mujoco import mjx
+  return mjx
+
+
+mjx = _import_mjx()
 
 _TINY = 1e-9   # floor of a pivot of the (positive definite) system matrix
 ENGINES = ("planar", "mjx")
@@ -152,7 +164,7 @@ class _MjxState(NamedTuple):
 def _mjx_bodies(pm: PhysicsModel, qpos, qvel) -> _Bodies:
   m = pm.mjx_model
   d = pm.data_template.replace(qpos=qpos, qvel=qvel)
-  for fn in (smooth.kinematics, smooth.com_pos, smooth.crb, smooth.com_vel, smooth.rne):
+  for fn in (mjx.kinematics, mjx.com_pos, mjx.crb, mjx.com_vel, mjx.rne):
     d = fn(m, d)
   c = d.subtree_com[pm.root_body]
   ang, lin = d.cdof[:, :3], d.cdof[:, 3:]
@@ -166,10 +178,11 @@ def _mjx_bodies(pm: PhysicsModel, qpos, qvel) -> _Bodies:
     jac = {k: (jx[k], jz[k], ang[k, 1]) for k in dofs}
     jacs.append(jac)
     twists.append(tuple(_sum([col[i] * qvel[k] for k, col in jac.items()]) for i in range(3)))
+  full = mjx.full_m(m, d)
   entries = {}
   for i in range(len(pm.dof_parent)):
     for j in [i] + _ancestors(pm.dof_parent, i):
-      entries[(i, j)] = d._impl.M[i, j]
+      entries[(i, j)] = full[i, j]
   # xmat of a rotation about y by angle a is [[c, 0, s], [0, 1, 0], [-s, 0, c]].
   return _Bodies(com=c, com_vel=_mjx_com_velocity(m, d), pelvis=d.xpos[pm.pelvis_body],
                  foot_origin=[(d.xpos[b][0], d.xpos[b][2]) for b in pm.foot_bodies],

@@ -18,11 +18,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxwalk import fitness as fitness_mod
-from jaxwalk import walker
-from jaxwalk.contact import Ground, flat_ground
-from jaxwalk.params import as_reflex_params
-from jaxwalk.robot import Robot, load_robot
+from jaxwalk.model import fitness as fitness_mod
+from jaxwalk.sim import walker
+from jaxwalk.model.contact import Ground, flat_ground
+from jaxwalk.assembly.params import as_reflex_params
+from jaxwalk.sim.robot import Robot, load_robot
 
 CHUNK = 500          # steps per early-stop check
 RECORD_EVERY = 10    # steps between trajectory samples

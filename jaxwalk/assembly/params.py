@@ -15,8 +15,8 @@ import tomllib
 
 import numpy as np
 
-from jaxwalk.config import PACKAGE_DATA, ConfigError, RobotConfig
-from jaxwalk.reflex import ReflexParams
+from jaxwalk.assembly.config import PACKAGE_DATA, ConfigError, RobotConfig
+from jaxwalk.model.reflex import ReflexParams
 
 _DATA = tomllib.loads((PACKAGE_DATA / "open_parameters.toml").read_text())
 NAMES: tuple[str, ...] = tuple(_DATA["names"])

@@ -35,7 +35,7 @@ import pathlib
 
 import numpy as np
 
-from jaxwalk import analysis as A
+from jaxwalk.analysis import gait as A
 
 # Fitness above which a walk is in the fourth stage (on target, scored by its cost of
 # transport): fitness.py gives 100 per completed stage, so 300 + the CoT score.
@@ -117,9 +117,9 @@ def replay_strides(opt, results: list[dict]) -> list[dict]:
   """Stride length and period [m, s] of every result's nominal walk, from one recorded
   batched replay over the optimizer's devices.  Per result: {'stride_length',
   'stride_period' (means, None without a stride), 'n_strides'}."""
-  from jaxwalk import report
-  from jaxwalk.params import NAMES
-  from jaxwalk.rollout import trajectory_dict
+  from jaxwalk.analysis import report
+  from jaxwalk.assembly.params import NAMES
+  from jaxwalk.sim.rollout import trajectory_dict
   robot = opt.robot
   x = np.array([[r["params"][n] for n in NAMES] for r in results], np.float64)
   metrics, infos = opt.record(x, [r["target_speed"] for r in results])

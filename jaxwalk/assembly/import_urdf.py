@@ -9,7 +9,7 @@ defaults for the rest, and writes the MJCF through the same generator as the shi
 `jaxwalk rollout --robot DIR`.
 
 What a URDF cannot say, and the defaults written for it (edit robot.toml to change them,
-then rerun `python -m jaxwalk.mjcf DIR`):
+then rerun `python -m jaxwalk.assembly.mjcf DIR`):
 - L_R = the root frame's height above the sole (the thesis's "leg", Table 4.1), M_R the
   total mass;
 - actuators: ideal torque sources ("torque"), limited at the URDF's joint effort where it
@@ -30,7 +30,7 @@ import math
 import pathlib
 import xml.etree.ElementTree as ET
 
-from jaxwalk.config import ConfigError
+from jaxwalk.assembly.config import ConfigError
 
 _LEGS = (("hip", "hip_pitch"), ("knee", "knee_pitch"), ("ankle", "ankle_pitch"))
 
@@ -96,8 +96,8 @@ def robot_toml(figures: dict, name: str, mjcf: str, efforts: dict) -> str:
   src = figures.get("source", {})
   return f'''# {name} -- imported from {src.get("path", "a URDF")} by `jaxwalk import-urdf`.
 # Every figure of the segments and joints is in figures.json (read from the URDF); what a
-# URDF cannot give is a documented default (jaxwalk/robot_folder.py): check and edit,
-# then rewrite the MJCF with `python -m jaxwalk.mjcf <this folder>`.
+# URDF cannot give is a documented default (jaxwalk/assembly/import_urdf.py): check and edit,
+# then rewrite the MJCF with `python -m jaxwalk.assembly.mjcf <this folder>`.
 
 [robot]
 name = "{name}"
@@ -160,9 +160,9 @@ def import_urdf(path, name: str, out=None) -> tuple[pathlib.Path, list]:
   Returns (folder, warnings).  Raises ConfigError (urdf.UrdfError) for a URDF that cannot
   be read, and for a folder that already holds a robot.
   """
-  from jaxwalk import mjcf
-  from jaxwalk.config import ROBOTS_DIR
-  from jaxwalk.urdf import figures_from_urdf
+  from jaxwalk.assembly import mjcf
+  from jaxwalk.assembly.config import ROBOTS_DIR
+  from jaxwalk.assembly.urdf import figures_from_urdf
   if not name or not name.replace("_", "").replace("-", "").isalnum():
     raise ConfigError(f"--name {name!r}: use letters, digits, '-' and '_'")
   folder = pathlib.Path(out) if out is not None else ROBOTS_DIR / name

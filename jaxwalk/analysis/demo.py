@@ -12,10 +12,10 @@ import pathlib
 
 import numpy as np
 
-from jaxwalk import analysis as A
-from jaxwalk import render
-from jaxwalk import report as report_mod
-from jaxwalk.rollout import rollout
+from jaxwalk.analysis import gait as A
+from jaxwalk.analysis import render
+from jaxwalk.analysis import report as report_mod
+from jaxwalk.sim.rollout import rollout
 
 
 def _plot_angles(traj, path: pathlib.Path, robot_name: str):

@@ -16,7 +16,7 @@ import pathlib
 
 import numpy as np
 
-from jaxwalk import analysis as A
+from jaxwalk.analysis import gait as A
 
 VIDEO_SECONDS = 20.0
 EVENT_LABELS = {"heel_strike": "heel strike", "foot_flat": "foot flat",
@@ -70,7 +70,7 @@ def foot_kinematics(robot, qpos: np.ndarray) -> dict:
 
 def simulate_and_analyze(robot, params, *, duration=60.0, skip=2, n_cycles=10) -> dict:
   """One recorded walk and its analysis (see analyze_walk)."""
-  from jaxwalk.rollout import rollout
+  from jaxwalk.sim.rollout import rollout
   out = rollout(robot, params, duration=duration, record=True)
   return analyze_walk(robot, out, params, duration=duration, skip=skip, n_cycles=n_cycles)
 
@@ -251,7 +251,7 @@ def _attempt(what: str, make, notes: list) -> bool:
 
 def _pictures(robot, traj, res, out_dir: pathlib.Path, video: bool) -> dict:
   """Snapshots at the events of one cycle (thesis Fig. 5.3) and an MP4 of the walk."""
-  from jaxwalk import render
+  from jaxwalk.analysis import render
   pics = {"snapshots": None, "snapshot_events": [], "video": None, "notes": []}
   shots = snapshot_times(res)
   t, qpos = traj["time"], np.asarray(traj["qpos"], np.float64)
@@ -288,7 +288,7 @@ def _plain(x):
 
 def report_data(robot, params, metrics: dict, res: dict, *, duration: float, title: str) -> dict:
   """Everything report.json holds: metrics, strides, human-scale numbers, curve matches."""
-  from jaxwalk.params import to_named
+  from jaxwalk.assembly.params import to_named
   scale = res["scale"]
   s = res["summary"]
   stride_rows = []
