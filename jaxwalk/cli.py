@@ -1,4 +1,4 @@
-"""Command line: `jaxwalk rollout | optimize | sweep | evaluate | report | demo | best | import-urdf`.
+"""Command line: `jaxwalk rollout | optimize | sweep | evaluate | report | demo | best | ship | import-urdf`.
 
 Bad input (an unknown robot, a broken robot.toml, parameters of the wrong length or outside
 their bounds, a params file that is not JSON, a reversed speed range, a number out of its
@@ -20,10 +20,9 @@ import typer
 from typer.core import TyperGroup
 
 from jaxwalk.assembly.config import DEFAULT_ROBOT, ConfigError
+from jaxwalk.search.checks import (DEFAULTS, MAX_SPEED, check_duration, check_number,
+                                   check_run_options, check_seed, check_speed)
 
-MAX_DURATION = 3600.0     # [s] simulated per walk
-MAX_SPEED = 5.0           # [m/s] target speeds are in (0, MAX_SPEED)
-MAX_SEED = 2**31 - 1
 SUMMARY_FROM = 5          # instances from which the progress prints one line per generation
 
 
@@ -46,74 +45,14 @@ class _OneLineErrors(TyperGroup):
     sys.exit(code if isinstance(code, int) else 0)
 
 
-app = typer.Typer(cls=_OneLineErrors, add_completion=False, no_args_is_help=True,
+app = typer.Typer(cls=_OneLineErrors, add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   pretty_exceptions_enable=False,
-                  help="Muscle-reflex walking controllers for humanoid robots, optimized in MJX.")
+                  help="Muscle-reflex walking controllers for humanoid robots: simulated on their MuJoCo models (the planar engine; MJX as the reference) and optimized by CMA-ES.")
 
 
 def _fail(message: str):
   typer.echo(f"error: {message}", err=True)
   raise typer.Exit(code=2)
-
-
-# --- numeric options ----------------------------------------------------------------------
-
-def _interval(lo, hi, lo_open, hi_open) -> str:
-  return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-
-
-def check_number(option: str, value, lo, hi, *, lo_open=False, hi_open=False, unit="",
-                 what="") -> None:
-  """ConfigError unless value is None or a finite number in the interval (lo, hi bounds,
-  open or closed); `what` says what the option is, e.g. 'a walking speed'."""
-  if value is None:
-    return
-  if isinstance(value, float) and not math.isfinite(value):
-    raise ConfigError(f"{option} {value}: must be a finite number")
-  below = value <= lo if lo_open else value < lo
-  above = value >= hi if hi_open else value > hi
-  if below or above:
-    raise ConfigError(f"{option} {value:g} is outside {_interval(lo, hi, lo_open, hi_open)}"
-                      + (f" {unit}" if unit else "") + (f": {what}" if what else ""))
-
-
-def check_speed(option: str, value) -> None:
-  check_number(option, value, 0.0, MAX_SPEED, lo_open=True, hi_open=True, unit="m/s",
-               what="not a walking speed")
-
-
-def check_seed(option: str, value) -> None:
-  check_number(option, value, 0, MAX_SEED, what="a random seed")
-
-
-def check_duration(duration: float, r) -> None:
-  """A walk must outlast the initiation phase, or there is no walking to score; and stay
-  within MAX_DURATION simulated seconds."""
-  if not math.isfinite(duration):
-    raise ConfigError(f"--duration {duration}: must be a finite number of seconds")
-  if duration <= r.init.duration:
-    raise ConfigError(f"--duration {duration:g} must be longer than the {r.init.duration:g} s initiation")
-  if duration > MAX_DURATION:
-    raise ConfigError(f"--duration {duration:g} is over the {MAX_DURATION:g} s limit of one walk")
-
-
-def check_run_options(*, popsize=None, generations=None, sigma=None, seed=None, repeats=None,
-                      reevaluations=None, checkpoint_every=None, stop_after=None,
-                      time_budget=None, devices=None) -> None:
-  """The numeric options of optimize and sweep (None: not given)."""
-  check_number("--popsize", popsize, 4, 100_000, what="particles per run; CMA-ES needs at least 4")
-  check_number("--generations", generations, 1, 1_000_000)
-  check_number("--sigma", sigma, 0.0, 1.0, lo_open=True, what="the search box is [0, 1]")
-  check_seed("--seed", seed)
-  check_number("--repeats", repeats, 1, 1000, what="independent runs per target speed")
-  check_number("--reevaluations", reevaluations, 0, 100, what="noisy re-runs of each best")
-  check_number("--checkpoint-every", checkpoint_every, 1, 1_000_000, unit="generations")
-  check_number("--stop-after", stop_after, 1, 1_000_000, unit="generations")
-  check_number("--time-budget", time_budget, 0.0, 1e7, lo_open=True, unit="s")
-  if devices is not None:
-    import jax
-    check_number("--devices", devices, 1, jax.device_count(),
-                 what=f"{jax.device_count()} {jax.devices()[0].platform} device(s) visible")
 
 
 def _command() -> str:
@@ -288,62 +227,21 @@ def _summary_lines(data: dict) -> list[str]:
   return lines
 
 
-def _init_vector(init: str, r) -> tuple:
-  from jaxwalk.assembly.params import load_params_file
-  return tuple(float(v) for v in load_params_file(init, r.space))
-
-
-def _resume(run_dir, given: dict, generations, checkpoint_every, devices):
-  """Re-open a run folder; options given on the command line must match its config."""
-  import dataclasses
-  from jaxwalk.search.run import Run
-  run = Run(run_dir, None, resume=True, command=_command(), checkpoint_every=checkpoint_every,
-            devices=devices)
-  stored = dataclasses.asdict(run.cfg)
-  clash = [k for k, v in given.items() if v is not None and stored.get(k) != v]
-  if clash:
-    run.close()
-    raise ConfigError(f"{run_dir} was started with other settings ({', '.join(f'--{k}' for k in clash)} "
-                      "differ); resume it without them or start a new run")
-  if generations is not None and generations != run.cfg.generations:
-    run.cfg = dataclasses.replace(run.cfg, generations=generations)
-    run._write_config()
-  return run
-
-
-def _robot_reference(r) -> str:
-  """How a run's config names its robot: the name of a robot under robots/ (so the run
-  resumes from any clone), else the folder's absolute path."""
-  from jaxwalk.assembly.config import ROBOTS_DIR
-  folder = r.cfg.folder
-  return folder.name if (ROBOTS_DIR / folder.name).resolve() == folder.resolve() else str(folder)
-
-
-def _new_config(r, targets, *, seed, repeats, popsize, generations, duration, sigma, init,
-                reevaluations):
-  """The resolved configuration of a new run: instance k of the len(targets) x repeats
-  (target-major) gets seed `seed + k`, so every instance has its own random stream."""
-  from jaxwalk.search.optimizer import OptimizerConfig, RunSpec
-  check_duration(duration, r)
-  for v in targets:
-    check_speed("--speed", v)
-  runs = tuple(RunSpec(v, seed + k) for k, v in enumerate(v for v in targets for _ in range(repeats)))
-  if runs[-1].seed > MAX_SEED:
-    raise ConfigError(f"--seed {seed}: the last instance's seed {runs[-1].seed} is over {MAX_SEED}")
-  return OptimizerConfig(robot=_robot_reference(r), runs=runs, popsize=popsize,
-                         generations=generations, duration=duration, sigma=sigma, init=init,
-                         init_params=_init_vector(init, r), reevaluations=reevaluations)
-
-
 _RUN_OPTIONS = dict(
-    popsize=typer.Option(None, help="particles per run [100]"),
-    generations=typer.Option(None, help="generation budget [200]; on --resume, a new budget"),
-    duration=typer.Option(None, help="simulated seconds per rollout [60]"),
-    seed=typer.Option(None, help="random seed [0]"),
-    sigma=typer.Option(None, help="initial CMA-ES step in the unit box [0.2]"),
-    init=typer.Option(None, help="start of the search: gh10, mid or a params JSON [gh10]"),
+    popsize=typer.Option(None, help=f"particles per run [{DEFAULTS['popsize']}]"),
+    generations=typer.Option(None, help=f"generation budget [{DEFAULTS['generations']}]; on "
+                                        "--resume, a new budget (a smaller one finishes the run now)"),
+    duration=typer.Option(None, help=f"simulated seconds per rollout [{DEFAULTS['duration']:g}]"),
+    seed=typer.Option(None, help=f"random seed [{DEFAULTS['seed']}]; instance k gets seed + k"),
+    sigma=typer.Option(None, help=f"initial CMA-ES step in the unit box [{DEFAULTS['sigma']:g}]"),
+    init=typer.Option(None, help=f"start of the search: gh10, mid or a params JSON [{DEFAULTS['init']}]"),
+    trials=typer.Option(None, help=f"walks per particle, each with its own push; the particle's "
+                                   f"fitness is their mean [{DEFAULTS['trials']}]"),
+    flat=typer.Option(False, "--flat", help="search on flat ground (default: a row of small "
+                                            "bumps, a new phase every generation)"),
+    no_pushes=typer.Option(False, "--no-pushes", help="no random initial push in the search's walks"),
     checkpoint_every=typer.Option(1, help="generations between checkpoints"),
-    reevaluations=typer.Option(3, help="noisy re-runs of each best at the end"),
+    reevaluations=typer.Option(None, help=f"noisy re-runs of each best at the end [{DEFAULTS['reevaluations']}]"),
     stop_after=typer.Option(None, help="stop (resumably) after this many generations"),
     time_budget=typer.Option(None, help="stop (resumably) before this many seconds pass"),
     devices=typer.Option(None, help="spread each generation's batch over this many of the "
@@ -354,27 +252,34 @@ _RUN_OPTIONS = dict(
 @app.command()
 def optimize(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots/ or a robot folder"),
              speed: Optional[float] = typer.Option(None, help="target speed [m/s] (adds stages 3 and 4)"),
+             instances: Optional[int] = typer.Option(
+                 None, help=f"independent CMA-ES instances (seeds seed, seed+1, ...) in one batch, "
+                            f"a restart strategy [{DEFAULTS['instances']}]"),
              popsize: Optional[int] = _RUN_OPTIONS["popsize"],
              generations: Optional[int] = _RUN_OPTIONS["generations"],
              duration: Optional[float] = _RUN_OPTIONS["duration"],
              seed: Optional[int] = _RUN_OPTIONS["seed"],
              sigma: Optional[float] = _RUN_OPTIONS["sigma"],
              init: Optional[str] = _RUN_OPTIONS["init"],
+             trials: Optional[int] = _RUN_OPTIONS["trials"],
+             flat: bool = _RUN_OPTIONS["flat"],
+             no_pushes: bool = _RUN_OPTIONS["no_pushes"],
              out: Optional[pathlib.Path] = typer.Option(None, help="run folder (default runs/ROBOT-...)"),
              resume: Optional[pathlib.Path] = typer.Option(None, help="continue the run in this folder"),
              checkpoint_every: int = _RUN_OPTIONS["checkpoint_every"],
-             reevaluations: int = _RUN_OPTIONS["reevaluations"],
+             reevaluations: Optional[int] = _RUN_OPTIONS["reevaluations"],
              stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
              time_budget: Optional[float] = _RUN_OPTIONS["time_budget"],
              devices: Optional[int] = _RUN_OPTIONS["devices"]):
   """CMA-ES over the 20 open parameters, checkpointed every generation."""
   def targets(name):
+    from jaxwalk.search.launch import default_run_folder
     check_speed("--speed", speed)
-    tag = "natural" if speed is None else f"v{speed:g}"
-    return [speed], out or pathlib.Path("runs") / f"{name}-{tag}-s{0 if seed is None else seed}"
+    return [speed], out or default_run_folder(name, speed, seed, instances or 1)
   _optimizer_command(
-      targets, robot=robot, repeats=1, popsize=popsize, generations=generations, duration=duration,
-      seed=seed, sigma=sigma, init=init, resume=resume, checkpoint_every=checkpoint_every,
+      targets, robot=robot, repeats=instances, popsize=popsize, generations=generations,
+      duration=duration, seed=seed, sigma=sigma, init=init, trials=trials, flat=flat,
+      no_pushes=no_pushes, resume=resume, checkpoint_every=checkpoint_every,
       reevaluations=reevaluations, stop_after=stop_after, time_budget=time_budget,
       devices=devices, sweep=False, keep_checkpoint=True)
 
@@ -383,18 +288,22 @@ def optimize(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under rob
 def sweep(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots/ or a robot folder"),
           speeds: str = typer.Option("0.5:0.9", help="LOW:HIGH[:STEP] (step 0.1) or a comma list [m/s]"),
           natural: bool = typer.Option(False, help="also optimize at natural speed (no target)"),
-          repeats: int = typer.Option(4, help="independent runs per speed (the thesis ran 4)"),
+          repeats: Optional[int] = typer.Option(
+              None, help=f"independent runs per speed (the thesis ran 4) [{DEFAULTS['repeats']}]"),
           popsize: Optional[int] = _RUN_OPTIONS["popsize"],
           generations: Optional[int] = _RUN_OPTIONS["generations"],
           duration: Optional[float] = _RUN_OPTIONS["duration"],
           seed: Optional[int] = _RUN_OPTIONS["seed"],
           sigma: Optional[float] = _RUN_OPTIONS["sigma"],
           init: Optional[str] = _RUN_OPTIONS["init"],
+          trials: Optional[int] = _RUN_OPTIONS["trials"],
+          flat: bool = _RUN_OPTIONS["flat"],
+          no_pushes: bool = _RUN_OPTIONS["no_pushes"],
           out: Optional[pathlib.Path] = typer.Option(
               None, help="sweep folder (default sweeps/ROBOT/vLOW-HIGH-rREPEATS)"),
           resume: Optional[pathlib.Path] = typer.Option(None, help="continue the sweep in this folder"),
           checkpoint_every: int = _RUN_OPTIONS["checkpoint_every"],
-          reevaluations: int = _RUN_OPTIONS["reevaluations"],
+          reevaluations: Optional[int] = _RUN_OPTIONS["reevaluations"],
           stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
           time_budget: Optional[float] = _RUN_OPTIONS["time_budget"],
           devices: Optional[int] = _RUN_OPTIONS["devices"],
@@ -405,39 +314,48 @@ def sweep(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots
   Then the statistics over the repeats of each speed and the plots, in
   sweeps/ROBOT/NAME/ (summary.json, summary.csv, speed.png, cot.png, stride.png, best/).
   """
+  reps = DEFAULTS["repeats"] if repeats is None else repeats
+
   def targets(name):
     from jaxwalk.search.sweep import default_name
     values = parse_speeds(speeds)
     folder = out or pathlib.Path("sweeps") / name / default_name(
-        values, natural=natural, repeats=repeats, seed=0 if seed is None else seed)
+        values, natural=natural, repeats=reps, seed=DEFAULTS["seed"] if seed is None else seed)
     return ([None] if natural else []) + values, folder
-  _optimizer_command(targets, robot=robot, repeats=repeats, popsize=popsize,
+  _optimizer_command(targets, robot=robot, repeats=reps, popsize=popsize,
                      generations=generations, duration=duration, seed=seed, sigma=sigma, init=init,
+                     trials=trials, flat=flat, no_pushes=no_pushes,
                      resume=resume, checkpoint_every=checkpoint_every, reevaluations=reevaluations,
                      stop_after=stop_after, time_budget=time_budget, devices=devices, sweep=True,
                      keep_checkpoint=keep_checkpoint)
 
 
 def _optimizer_command(targets, *, robot, repeats, popsize, generations, duration, seed, sigma, init,
-                       resume, checkpoint_every, reevaluations, stop_after, time_budget, devices,
-                       sweep, keep_checkpoint):
-  """Create (or resume) a run folder and run it.  `targets(robot_name)` gives the target
-  speeds (None for natural) and the default folder of a new run.  Every option is checked
-  before anything is written."""
+                       trials, flat, no_pushes, resume, checkpoint_every, reevaluations, stop_after,
+                       time_budget, devices, sweep, keep_checkpoint):
+  """Create (or resume) a run folder (search.launch) and run it.  `targets(robot_name)`
+  gives the target speeds (None for natural) and the default folder of a new run.  Every
+  option is checked before anything is written."""
   from jaxwalk.search.sharding import init_distributed
   init_distributed()
   try:
     check_run_options(popsize=popsize, generations=generations, sigma=sigma, seed=seed,
-                      repeats=repeats, reevaluations=reevaluations,
+                      instances=None if sweep else repeats, repeats=repeats if sweep else None,
+                      trials=trials, reevaluations=reevaluations,
                       checkpoint_every=checkpoint_every, stop_after=stop_after,
                       time_budget=time_budget, devices=devices)
-    from jaxwalk.search.run import Run, RunFinished
+    from jaxwalk.search import launch
+    from jaxwalk.search.run import RunFinished
     if resume is not None:
       if duration is not None and not math.isfinite(duration):
         raise ConfigError(f"--duration {duration}: must be a finite number of seconds")
+      if repeats is not None and not sweep:
+        raise ConfigError("--instances cannot change on --resume (the run's instances are fixed)")
+      given = dict(popsize=popsize, duration=duration, sigma=sigma, init=init, trials=trials,
+                   obstacles=False if flat else None, perturb=False if no_pushes else None)
       try:
-        run = _resume(resume, dict(popsize=popsize, duration=duration, sigma=sigma, init=init),
-                      generations, checkpoint_every, devices)
+        run = launch.resume_run(resume, given, generations, command=_command(),
+                                checkpoint_every=checkpoint_every, devices=devices)
       except RunFinished as done:
         if generations is None or generations <= done.generation:
           what = "summary.json, best/" if (done.dir / "summary.json").is_file() else "best.json"
@@ -451,19 +369,24 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
       from jaxwalk.sim.robot import load_robot
       r = load_robot(robot)
       speeds, folder = targets(r.name)
-      cfg = _new_config(r, speeds, seed=0 if seed is None else seed, repeats=repeats,
-                        popsize=popsize or 100, generations=generations or 200,
-                        duration=60.0 if duration is None else duration,
-                        sigma=0.2 if sigma is None else sigma, init=init or "gh10",
-                        reevaluations=reevaluations)
-      run = Run(folder, cfg, command=_command(), checkpoint_every=checkpoint_every, devices=devices)
+      cfg = launch.new_config(r, speeds, repeats=repeats or 1, seed=seed, popsize=popsize,
+                              generations=generations, duration=duration, sigma=sigma, init=init,
+                              reevaluations=reevaluations, trials=trials, flat=flat,
+                              no_pushes=no_pushes)
+      run = launch.open_run(folder, cfg, command=_command(), checkpoint_every=checkpoint_every,
+                            devices=devices)
   except ConfigError as e:
     _fail(str(e))
+  for w in run.warnings:
+    typer.echo(f"warning: {w}", err=True)
   n_speeds = len(dict.fromkeys(spec.target_speed for spec in run.cfg.runs))
   shape = (f"{len(run.cfg.runs)} instances ({n_speeds} speeds x {len(run.cfg.runs) // n_speeds} repeats)"
            if sweep and len(run.cfg.runs) % n_speeds == 0 else f"{len(run.cfg.runs)} run(s)")
+  ground = ("flat ground" if not run.cfg.obstacles else "bumps") + (
+      "" if run.cfg.perturb else ", no pushes") + (f", {run.cfg.trials} walks per particle"
+                                                   if run.cfg.trials > 1 else "")
   header = (f"{run.dir}: {run.robot.name}, {shape} x {run.cfg.popsize} particles in one batch "
-            f"over {run.opt.n_devices} device(s), {run.cfg.duration:g} s rollouts, "
+            f"over {run.opt.n_devices} device(s), {run.cfg.duration:g} s rollouts on {ground}, "
             f"generation {run.generation}/{run.cfg.generations}")
   try:
     _run_optimizer(run, stop_after, time_budget, header, sweep=sweep, keep_checkpoint=keep_checkpoint)
@@ -609,6 +532,32 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
     out.write_text(text + "\n")
     typer.echo(f"wrote {out} (generation {snap['generation']}, "
                f"best fitness {snaps[run]['best_fitness_during_search']:.2f})")
+
+
+@app.command()
+def ship(run_dir: pathlib.Path = typer.Argument(..., help="a finished run folder (with best.json)"),
+         out: pathlib.Path = typer.Option(..., help="the params file to write, e.g. robots/ROBOT/params/natural.json"),
+         run: int = typer.Option(0, help="which run (instance) of the folder, in config order"),
+         replay_metrics: bool = typer.Option(
+             False, help="if both walks survive but differ by more than 1%, ship with the "
+                         "replay's metrics (the run's kept as metrics_in_run)")):
+  """Ship a gait: replay a finished run's result alone and write it as a params file.
+
+  Refused (exit 1, nothing written) if the one-walk replay does not give the run's recorded
+  walk within 1%; the file keeps the parameters, metrics, seeds, commands, devices and
+  versions that made it.
+  """
+  from jaxwalk.search.ship import ShipRefused, ship as do_ship
+  try:
+    entry = do_ship(run_dir, run, out, replay_metrics=replay_metrics)
+  except ConfigError as e:
+    _fail(str(e))
+  except ShipRefused as e:
+    typer.echo(f"not shipped: {e}", err=True)
+    raise typer.Exit(code=1)
+  m = entry["metrics"]
+  typer.echo(f"wrote {out}: {m['distance']:.2f} m in {m['time_walked']:.1f} s, "
+             f"{m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fitness {m['fitness']:.2f}")
 
 
 @app.command("import-urdf")

@@ -150,6 +150,10 @@ BAD_NUMBERS = [
     (["optimize", "--devices", "0"], "--devices 0 is outside [1, 1]"),
     (["optimize", "--devices", "2"], "--devices 2 is outside [1, 1]"),
     (["optimize", "--robot", "asimo"], "unknown robot 'asimo'"),
+    (["optimize", "--instances", "0"], "--instances 0 is outside [1, 1000]"),
+    (["optimize", "--trials", "0"], "--trials 0 is outside [1, 100]"),
+    (["optimize", "--trials", "nan"], "Invalid value for '--trials'"),
+    (["sweep", "--trials", "101"], "--trials 101 is outside [1, 100]"),
     (["optimize", "--init", "nowhere.json"], "cannot read parameter file"),
     (["sweep", "--speeds", "0.9:0.5"], "runs backwards"),
     (["sweep", "--speeds", "abc"], "expected LOW:HIGH"),
@@ -191,3 +195,21 @@ def test_resume_refuses_bad_numbers_before_touching_the_run(tmp_path):
   result = RUNNER.invoke(cli.app, ["sweep", "--resume", str(run), "--generations", "0"])
   assert result.exit_code == 2 and "--generations 0 is outside" in result.output, result.output
   assert (run / "config.json").read_text() == "{}"
+
+
+def test_optimize_lists_and_resolves_the_search_options(coman):
+  """The options every shipped gait's search used are `jaxwalk optimize` options, and a
+  new run's configuration (search.launch.new_config) takes them: N instances with seeds
+  seed..seed+N-1, K walks per particle, flat ground, no pushes; defaults otherwise."""
+  help_text = RUNNER.invoke(cli.app, ["optimize", "--help"]).output
+  for option in ("--instances", "--trials", "--flat", "--no-pushes"):
+    assert option in help_text
+  from jaxwalk.search import launch
+  cfg = launch.new_config(coman, [None], repeats=4, seed=43, popsize=24, duration=15.0,
+                          sigma=0.25, trials=2, flat=True, no_pushes=True)
+  assert [(r.target_speed, r.seed) for r in cfg.runs] == [(None, 43), (None, 44), (None, 45), (None, 46)]
+  assert (cfg.popsize, cfg.duration, cfg.sigma, cfg.trials) == (24, 15.0, 0.25, 2)
+  assert cfg.obstacles is False and cfg.perturb is False
+  plain = launch.new_config(coman, [0.8])
+  assert (plain.popsize, plain.generations, plain.duration, plain.sigma, plain.init) == (100, 200, 60.0, 0.2, "gh10")
+  assert plain.obstacles and plain.perturb and plain.trials == 1 and plain.runs[0].seed == 0

@@ -80,3 +80,33 @@ def test_resume_refuses_other_settings_and_corrupt_checkpoints(tmp_path):
       path.write_bytes(b"garbage")
   res = CliRunner().invoke(cli.app, ["optimize", "--resume", str(run), "--generations", "2"])
   assert res.exit_code == 2 and "unreadable" in res.output, res.output
+
+
+def test_damaged_latest_checkpoint_resumes_from_the_previous_one(tmp_path):
+  """Overwriting the newest checkpoint's files costs one generation, not the run: the
+  resume warns, moves it aside and continues from the previous generation, exactly as a
+  resume from a folder that never had the damaged checkpoint."""
+  import shutil
+  from typer.testing import CliRunner
+  from jaxwalk import cli
+  args = list(ARGS)
+  args[args.index("--generations") + 1] = "4"
+  damaged, reference = tmp_path / "damaged", tmp_path / "reference"
+  res = CliRunner().invoke(cli.app, args + ["--out", str(damaged), "--stop-after", "3"])
+  assert res.exit_code == 0, res.output
+  assert sorted(p.name for p in (damaged / "checkpoints").iterdir()) == ["2", "3"]
+  shutil.copytree(damaged, reference)
+  shutil.rmtree(reference / "checkpoints" / "3")
+  arrays = [p for p in (damaged / "checkpoints" / "3" / "state").rglob("*")
+            if p.is_file() and p.parent.name == "d"]
+  assert arrays
+  for path in arrays:
+    path.write_bytes(b"cut short")
+  res_d = CliRunner().invoke(cli.app, ["optimize", "--resume", str(damaged), "--stop-after", "1"])
+  res_r = CliRunner().invoke(cli.app, ["optimize", "--resume", str(reference), "--stop-after", "1"])
+  assert res_d.exit_code == 0, res_d.output
+  assert res_r.exit_code == 0, res_r.output
+  assert "warning: checkpoint" in res_d.output and "/checkpoints/3 is unreadable" in res_d.output
+  assert (damaged / "checkpoints.damaged" / "3").is_dir()
+  assert len(_log(damaged)) == 3
+  assert _log(damaged) == _log(reference)

@@ -197,9 +197,12 @@ def test_default_names():
 
 
 def test_generation_summary_counts_instances_at_target():
-  row = lambda t, so_far, best: {"generation": 7, "target_speed": t, "best_so_far": so_far,
-                                 "best_fitness": best, "fallen": 0.5, "wall_time": 1.0}
-  s = S.generation_summary([row(None, 350.0, 350.0), row(0.5, 310.0, 305.0),
-                            row(0.5, 290.0, 250.0), row(0.6, 301.0, 120.0)])
+  row = lambda t, so_far, best, stage: {"generation": 7, "target_speed": t, "best_so_far": so_far,
+                                        "best_so_far_stage": stage, "best_fitness": best,
+                                        "fallen": 0.5, "wall_time": 1.0}
+  # At target is the best so far's stage (4), not a fitness threshold: NAO's swing-knee
+  # factor halves a stage-4 fitness at worst (the last row).
+  s = S.generation_summary([row(None, 350.0, 350.0, 3), row(0.5, 310.0, 305.0, 4),
+                            row(0.5, 290.0, 250.0, 3), row(0.6, 180.0, 120.0, 4)])
   assert (s["at_target"], s["with_target"], s["instances"]) == (2, 3, 4)
   assert s["best"] == 350.0 and s["median"] == pytest.approx(277.5) and s["best_so_far"] == 350.0

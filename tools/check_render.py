@@ -1,4 +1,8 @@
-"""Exit 0 when MuJoCo can render offscreen here (used by the Makefile's set-up)."""
+"""Exit 0 when MuJoCo can render offscreen here (used by the Makefile's set-up).
+
+Not a jaxwalk command: a probe of the machine for the Makefile's set-up, run before jaxwalk is
+installed.
+"""
 import os
 import sys
 

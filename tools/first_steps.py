@@ -5,6 +5,9 @@ Herr's values that are still walking after 4, 6 and 8 s (flat ground, no push).
 
 Samples are gh10 plus a normal step of `sigma` in the unit box of the bounds (seed 0), all
 walked in one batch of 8 s.  Used in docs/MODELLING.md ("Joint limits") to compare models.
+
+Not a jaxwalk command: a model developer's diagnostic (how a model variant changes the
+first steps), not a job a user or a shipped gait needs.
 """
 
 import argparse

@@ -9,6 +9,8 @@ knee and ankle angle curves with the human means (Bovi 2011), its `jaxwalk evalu
 and the thesis's figures (MODEL §12).  Robots without a shipped gait are listed with what
 their search reached.  Every number printed comes from a replay made by this script on the
 machine it runs on; the date and device are written at the top.
+
+Not a jaxwalk command: it writes one of this repository's documents (docs/results.md).
 """
 
 from __future__ import annotations

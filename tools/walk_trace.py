@@ -9,6 +9,9 @@ and how often a second it switches from one bound (S_MIN or S_MAX) to the other 
 the 5 ms record).  --trace adds every 50 ms (--every) the joint angles, each leg's state and foot
 load, and the stimulations.  The figures of docs/MODELLING.md ("Where the cost of transport
 goes") and of robots/*/params/README.md come from this script.
+
+Not a jaxwalk command: a model developer's diagnostic behind the figures quoted in
+robots/*/params/README.md and docs/MODELLING.md; `jaxwalk report` is the user's gait analysis.
 """
 
 from __future__ import annotations

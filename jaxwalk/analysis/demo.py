@@ -53,9 +53,9 @@ def run_demo(robot, params, out_dir: pathlib.Path, *, duration=60.0, video_secon
                                     else f"{m['cost_of_transport']:.2f} J/(m kg)"),
            f"fitness            {m['fitness']:.2f} (stage {m['stage']})"]
   if s["stride_length"]["mean"] is not None:
-    lines += [f"stride length      {s['stride_length']['mean']:.3f} +- {s['stride_length']['sd']:.3f} m "
-              f"({s['n_strides']} strides)",
-              f"stride period      {s['stride_period']['mean']:.3f} +- {s['stride_period']['sd']:.3f} s"]
+    pm = lambda st: f"{st['mean']:.3f}" + ("" if st["sd"] is None else f" +- {st['sd']:.3f}")
+    lines += [f"stride length      {pm(s['stride_length'])} m ({s['n_strides']} strides)",
+              f"stride period      {pm(s['stride_period'])} s"]
   else:
     lines.append("stride length      n/a (fewer than two strides after initiation)")
   for line in lines:

@@ -38,7 +38,7 @@ def conditions(robot, pushes: int, seed: int = 0):
   flat = dict(slope=0.0, height=0.0, half_width=0.05 * L, period=0.6 * L, phase=0.0)
   rows = [("flat 60 s", flat, 0.0)]
   sd = 2.0 * robot.perturbation_speed
-  for k, v in enumerate(np.random.default_rng(seed).normal(0.0, sd, pushes)):
+  for v in np.asarray(rollout.push_speeds(jax.random.PRNGKey(seed), pushes, sd)):
     rows.append((f"push {v:+.3f} m/s", flat, float(v)))
   for h in BUMP_HEIGHTS:
     rows.append((f"bumps {100 * h * L:.1f} cm ({h:g} L_R)", dict(flat, height=h * L, phase=0.3 * L), 0.0))

@@ -35,12 +35,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from jaxwalk.assembly.config import LEG_ACTUATORS
 from jaxwalk.model.geometry import LEG_MUSCLES
 
 CYCLE_POINTS = 101                     # 0, 1, ..., 100 % of the gait cycle, as Bovi's tables
 JOINTS = ("hip", "knee", "ankle")
 SIDES = ("L", "R")
-LEG_ACTUATORS = ("hip_L", "knee_L", "ankle_L", "hip_R", "knee_R", "ankle_R")
 ANGLE_SIGN = {"hip": -1.0, "knee": 1.0, "ankle": -1.0}     # qpos -> human convention
 TORQUE_SIGN = {"hip": 1.0, "knee": -1.0, "ankle": 1.0}     # MuJoCo torque -> Bovi moment
 # Thesis Fig. 4.1 events of the right leg over one stride, plus foot flat (Perry) so that a
@@ -444,23 +444,27 @@ def match_human(curves: dict, human: dict) -> dict:
           for kind in ("angle", "torque", "power") for j in JOINTS}
 
 
-def _stat(x) -> dict:
-  x = np.asarray(x, np.float64)
+def stat(values) -> dict:
+  """Mean, sample standard deviation and count of the finite values (None entries are
+  skipped); the SD is None for fewer than two values, the mean None for none.  The one
+  summary of a sample: strides of a walk here, repeats of a sweep in search/sweep.py."""
+  x = np.asarray([v for v in values if v is not None], np.float64)
   x = x[np.isfinite(x)]
   if x.size == 0:
     return {"mean": None, "sd": None, "n": 0}
-  return {"mean": float(x.mean()), "sd": float(x.std(ddof=1)) if x.size > 1 else 0.0, "n": int(x.size)}
+  return {"mean": float(x.mean()), "sd": float(x.std(ddof=1)) if x.size > 1 else None,
+          "n": int(x.size)}
 
 
 def summarize(res: dict, scale: Scale) -> dict:
   """Mean stride numbers on the robot and the human scale (thesis Table 5.2), event timing
   [% of cycle], and the mean metabolic rate [W] per kg and per kg and m of leg length (the
   robots' stand-in for height)."""
-  length, period = _stat(res["stride_length"]), _stat(res["stride_period"])
+  length, period = stat(res["stride_length"]), stat(res["stride_period"])
   out = {"n_strides": int(len(res["strides"])), "n_cycles": int(len(res["cycles"])),
          "stride_length": length, "stride_period": period,
-         "stride_com": _stat(res["stride_com"]),
-         "event_percent": {e: _stat(v[:len(res["cycles"])]) for e, v in res["event_percent"].items()
+         "stride_com": stat(res["stride_com"]),
+         "event_percent": {e: stat(v[:len(res["cycles"])]) for e, v in res["event_percent"].items()
                            if e != "heel_strike"}}
   ok = length["mean"] is not None
   speed = length["mean"] / period["mean"] if ok else None

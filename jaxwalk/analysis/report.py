@@ -509,18 +509,12 @@ def _figures(traj, res, out_dir: pathlib.Path, human: dict) -> dict:
 
 
 def write_report(robot, params, out_dir, *, duration=60.0, title: str = "", video: bool = True,
-                 compare: list | None = None, skip: int = 2, n_cycles: int = 10) -> pathlib.Path:
+                 skip: int = 2, n_cycles: int = 10) -> pathlib.Path:
   """Simulate, analyse and write out_dir/index.html with its figures and report.json.
-
-  compare: optional (label, Robot, params) entries to set beside this walk on the human scale
-  (written to out_dir/compare/, see write_comparison).  Returns the index.html path.
-  """
+  Returns the index.html path.  (Several walks side by side: write_comparison.)"""
   run = simulate_and_analyze(robot, np.asarray(params, np.float64), duration=duration, skip=skip,
                              n_cycles=n_cycles)
-  others = [(label, r, simulate_and_analyze(r, np.asarray(p, np.float64), duration=duration,
-                                            skip=skip, n_cycles=n_cycles))
-            for label, r, p in (compare or [])]
-  return write_walk_report(robot, run, out_dir, title=title, video=video, compare=others)
+  return write_walk_report(robot, run, out_dir, title=title, video=video)
 
 
 def write_walk_report(robot, run: dict, out_dir, *, title: str = "", video: bool = True,

@@ -12,7 +12,6 @@ import dataclasses
 import math
 import pathlib
 import tomllib
-from typing import Any
 
 PACKAGE_DATA = pathlib.Path(__file__).resolve().parent.parent / "data"
 ROBOTS_DIR = pathlib.Path(__file__).resolve().parents[2] / "robots"
@@ -20,7 +19,8 @@ DEFAULT_ROBOT = "coman"   # the command line's robot when none is named (robots/
 
 LEG_JOINTS = ("hip", "knee", "ankle")
 ARM_JOINTS = ("shoulder", "elbow")
-ACTUATED_JOINTS = LEG_JOINTS + ("trunk",) + ARM_JOINTS
+# The leg actuators, in the order every per-actuator array starts with.
+LEG_ACTUATORS = ("hip_L", "knee_L", "ankle_L", "hip_R", "knee_R", "ankle_R")
 
 
 class ConfigError(ValueError):
@@ -191,6 +191,8 @@ def _load_toml(path: pathlib.Path) -> dict:
     raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
 
 
+# The multibody engines (jaxwalk/sim/physics.py): the planar articulated-body algorithm, and
+# MJX as the reference.
 ENGINES = ("planar", "mjx")
 POSE_JOINTS = ("hip", "knee", "trunk", "shoulder", "elbow")
 
@@ -379,16 +381,3 @@ def load_human_model(path: pathlib.Path = PACKAGE_DATA / "human.toml") -> HumanM
       w=hill.number("w", positive=True), c=hill.number("c"), N=hill.number("N", positive=True),
       K=hill.number("K", positive=True), eps_ref=hill.number("eps_ref", positive=True),
       muscles=muscles)
-
-
-def as_dict(obj: Any) -> Any:
-  """A JSON-friendly copy of a config dataclass (paths as strings)."""
-  if dataclasses.is_dataclass(obj):
-    return {f.name: as_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-  if isinstance(obj, dict):
-    return {k: as_dict(v) for k, v in obj.items()}
-  if isinstance(obj, (list, tuple)):
-    return [as_dict(v) for v in obj]
-  if isinstance(obj, pathlib.Path):
-    return str(obj)
-  return obj

@@ -45,6 +45,22 @@ def knee_factor(mean_flexion, p: FitnessParams):
   return 0.5 + 0.5 * jnp.clip(mean_flexion / p.swing_knee_flexion, 0.0, 1.0)
 
 
+TARGET_STAGE = 4     # the stage of a walk at its target speed
+
+
+def on_target(speed, target_speed, fell, v_margin):
+  """A walk is at its target speed when it did not fall and its average speed is within
+  v_margin of the target (MODEL §11): the entry into stage 4, and what a sweep counts as a
+  target reached.  Works on Python numbers and on (traced) arrays alike."""
+  return (abs(speed - target_speed) < v_margin) & ~fell if hasattr(fell, "dtype") else \
+      bool(not fell and abs(speed - target_speed) < v_margin)
+
+
+def at_target(stage) -> bool:
+  """Whether a stage (of a walk, or of a run's best so far) is the at-target stage."""
+  return int(stage) == TARGET_STAGE
+
+
 def gaussian_score(x, sigma):
   return 100.0 * jnp.exp(-0.5 * (x / sigma) ** 2)
 
@@ -62,10 +78,10 @@ def staged_fitness(distance, time_walked, speed, cot, fell, p: FitnessParams,
   far = distance >= p.d_min
   survived = far & ~fell
   err = speed - target_speed
-  on_speed = jnp.abs(err) < p.v_margin
+  on_speed = jnp.abs(err) < p.v_margin     # with survived: on_target(speed, target, fell)
   with_target = jnp.where(on_speed, 300.0 + cot_score, 200.0 + gaussian_score(err, p.speed_sigma))
   last = jnp.where(has_target, with_target, 200.0 + cot_score)
-  last_stage = jnp.where(has_target, jnp.where(on_speed, 4, 3), 3)
+  last_stage = jnp.where(has_target, jnp.where(on_speed, TARGET_STAGE, 3), 3)
   fit = jnp.where(survived, last, jnp.where(far, s2, s1))
   stage = jnp.where(survived, last_stage, jnp.where(far, 2, 1))
   return fit, stage

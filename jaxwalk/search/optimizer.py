@@ -33,6 +33,7 @@ from evosax.algorithms import CMA_ES
 
 from jaxwalk.sim import rollout as rollout_mod
 from jaxwalk.search import sharding
+from jaxwalk.search.checks import DEFAULTS
 from jaxwalk.model.contact import Ground, bumps, flat_ground
 from jaxwalk.sim.robot import Robot
 
@@ -48,19 +49,19 @@ class OptimizerConfig:
   """Everything that determines a run's result (saved with every checkpoint)."""
   robot: str
   runs: tuple[RunSpec, ...]
-  popsize: int = 100
-  generations: int = 200
-  duration: float = 60.0
-  sigma: float = 0.2            # initial step size in the unit box
-  init: str = "gh10"            # start of the mean: 'gh10', 'mid' or a params file
-  init_params: tuple = ()       # the resolved start (20 values), filled by the CLI
+  popsize: int = DEFAULTS["popsize"]
+  generations: int = DEFAULTS["generations"]
+  duration: float = DEFAULTS["duration"]
+  sigma: float = DEFAULTS["sigma"]     # initial step size in the unit box
+  init: str = DEFAULTS["init"]         # start of the mean: 'gh10', 'mid' or a params file
+  init_params: tuple = ()       # the resolved start (20 values), filled by search.launch
   bound_penalty: float = 100.0
-  reevaluations: int = 3
+  reevaluations: int = DEFAULTS["reevaluations"]
   perturb: bool = True          # each rollout starts with a random push (controller.toml's
                                 # search.perturbation_speed), so fragile gaits do not survive
   obstacles: bool = True        # search over a row of small bumps (thesis 5.1: obstacles near
                                 # the stance foot, for foot clearance), a new row each generation
-  trials: int = 1               # walks per particle, each with its own push; the particle's
+  trials: int = DEFAULTS["trials"]  # walks per particle, each with its own push; the particle's
                                 # fitness is their mean, so a gait that survives only a lucky
                                 # push does not lead the search
 
@@ -177,7 +178,7 @@ class Optimizer:
     # Walk order trial-major: (K, R, P) flattened, so trial 0 is the one-walk layout.
     x = jnp.tile(self.to_params(u).reshape(R * P, -1), (K, 1))
     sigma = self.robot.perturbation_speed if self.cfg.perturb else 0.0
-    push = sigma * jax.vmap(lambda k: jax.random.normal(k, (K * P,)))(k_push)   # (R, K P)
+    push = jax.vmap(lambda k: rollout_mod.push_speeds(k, K * P, sigma))(k_push)   # (R, K P)
     push = push.reshape(R, K, P).transpose(1, 0, 2).reshape(K * R * P)
     return pop, u, x, push, es_state, key, k_tell
 
@@ -301,8 +302,8 @@ class Optimizer:
     """The initial pushes of the `reevaluations` noisy walks of a best solution: the ones
     rollout.rollout_batch draws from PRNGKey(seed)."""
     key = jax.random.PRNGKey(seed)
-    return np.asarray(self.robot.perturbation_speed
-                      * jax.random.normal(key, (self.cfg.reevaluations,), jnp.float32))
+    return np.asarray(rollout_mod.push_speeds(key, self.cfg.reevaluations,
+                                              self.robot.perturbation_speed))
 
   def select(self, s: OptState, seeds) -> list[dict]:
     """The result of every run: of its best-so-far sample and its CMA-ES mean, the one with

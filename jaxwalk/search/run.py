@@ -115,10 +115,16 @@ def config_from_json(d: dict) -> OptimizerConfig:
   return OptimizerConfig(**d)
 
 
-def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig) -> list[dict]:
+def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig,
+                so_far_stage: list[int]) -> list[dict]:
+  """The log rows of one generation.  so_far_stage (per run, updated in place): the stage
+  of the run's best so far, which OptState does not hold: it is this generation's best
+  stage whenever this generation's best became the best so far."""
   host = jax.tree_util.tree_map(np.asarray, stats)
   rows = []
   for r, spec in enumerate(cfg.runs):
+    if host.best_fitness[r] >= host.best_so_far[r]:
+      so_far_stage[r] = int(host.best_stage[r])
     rows.append({
         "generation": gen, "run": r, "target_speed": spec.target_speed, "seed": spec.seed,
         "best_fitness": float(host.best_fitness[r]), "mean_fitness": float(host.mean_fitness[r]),
@@ -126,22 +132,28 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
         "best_cost_of_transport": float(host.best_cot[r]),
         "best_distance": float(host.best_distance[r]), "best_time": float(host.best_time[r]),
         "fallen": float(host.fallen[r]), "best_so_far": float(host.best_so_far[r]),
+        "best_so_far_stage": so_far_stage[r],
         "steps": int(host.steps), "wall_time": wall})
   return rows
 
 
-def _truncate_log(path: pathlib.Path, generations_done: int):
-  """Keep only log lines of generations a checkpoint covers (generation numbers start at 1)."""
+def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> list[int]:
+  """Keep only log lines of generations a checkpoint covers (generation numbers start at 1).
+  Returns each run's best-so-far stage as of the last line kept (0 where none says)."""
+  stage = [0] * n_runs
   if not path.exists():
-    return
+    return stage
   keep = []
   for line in path.read_text().splitlines():
     try:
-      if json.loads(line)["generation"] <= generations_done:
+      row = json.loads(line)
+      if row["generation"] <= generations_done:
         keep.append(line)
-    except (json.JSONDecodeError, KeyError):
+        stage[row["run"]] = row.get("best_so_far_stage", stage[row["run"]])
+    except (json.JSONDecodeError, KeyError, IndexError):
       break   # a line cut by a kill ends the usable log
   path.write_text("".join(l + "\n" for l in keep))
+  return stage
 
 
 def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
@@ -161,10 +173,11 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
   opt = Optimizer.shared(robot, cfg)
   ckpt = Checkpoints(run_dir / "checkpoints")
   try:
-    latest = ckpt.latest()
-    if latest is None:
+    if ckpt.latest() is None:
       raise ConfigError(f"{run_dir}: no checkpoint yet")
-    state, _ = ckpt.restore(latest, opt.init(), cfg.identity(), LEGACY_DEFAULTS)
+    # Read-only: a damaged newest checkpoint is skipped, not moved.
+    state, _, _ = ckpt.restore_newest(opt.init(), cfg.identity(), LEGACY_DEFAULTS, move_aside=False)
+    latest = int(state.generation)
   finally:
     ckpt.close()
   best, mean = opt.best_params(state), opt.mean_params(state)
@@ -247,13 +260,16 @@ class Run:
     self.ckpt = Checkpoints(self.dir / "checkpoints")
     self._closed = False
     self.state = self.opt.init()
+    self.warnings: list[str] = []    # what resuming had to skip, for the caller to show
     latest = self.ckpt.latest()
     if resume and latest is not None:
-      self.state, _ = self.ckpt.restore(latest, self.state, self.cfg.identity(), LEGACY_DEFAULTS)
+      self.state, _, self.warnings = self.ckpt.restore_newest(
+          self.state, self.cfg.identity(), LEGACY_DEFAULTS, move_aside=self.writer)
     elif not resume and latest is not None:
       raise ConfigError(f"{self.dir}/checkpoints already holds checkpoints")
+    self._so_far_stage = [0] * len(self.cfg.runs)
     if self.writer:
-      _truncate_log(self.log_path, int(self.state.generation))
+      self._so_far_stage = _truncate_log(self.log_path, int(self.state.generation), len(self.cfg.runs))
 
   def _write_config(self):
     if not self.writer:
@@ -290,7 +306,7 @@ class Run:
       slowest = max(slowest, wall)
       self.state = state
       gen = self.generation
-      rows = _stats_rows(gen, stats, wall, self.cfg)
+      rows = _stats_rows(gen, stats, wall, self.cfg, self._so_far_stage)
       if gen % self.checkpoint_every == 0 or gen == self.cfg.generations:
         self.ckpt.save(gen, self.state, {"identity": self.cfg.identity(), "generation": gen})
       if self.writer:

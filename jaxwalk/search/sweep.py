@@ -36,10 +36,10 @@ import pathlib
 import numpy as np
 
 from jaxwalk.analysis import gait as A
+from jaxwalk.model import fitness
 
 # Fitness above which a walk is in the fourth stage (on target, scored by its cost of
 # transport): fitness.py gives 100 per completed stage, so 300 + the CoT score.
-ON_TARGET_FITNESS = 300.0
 SUMMARY_COLUMNS = (
     "target_speed", "repeats", "reached", "fell",
     "speed_mean", "speed_sd", "stride_length_mean", "stride_length_sd", "stride_length_n",
@@ -84,11 +84,13 @@ def default_name(speeds: list[float], *, natural: bool, repeats: int, seed: int)
 # --- progress -----------------------------------------------------------------------------
 
 def at_target(row: dict) -> bool | None:
-  """Whether an instance's best so far (a log row) walks at its target speed (stage 4);
-  None for a natural-speed instance."""
+  """Whether an instance's best so far (a log row) walks at its target speed (its stage,
+  which the run tracks as best_so_far_stage, is fitness.TARGET_STAGE); None for a
+  natural-speed instance.  (Not a fitness threshold: NAO's swing-knee factor scales a
+  stage-4 fitness below 300.)"""
   if row["target_speed"] is None:
     return None
-  return row["best_so_far"] > ON_TARGET_FITNESS
+  return fitness.at_target(row.get("best_so_far_stage", 0))
 
 
 def generation_summary(rows: list[dict]) -> dict:
@@ -107,10 +109,10 @@ def generation_summary(rows: list[dict]) -> dict:
 # --- results --------------------------------------------------------------------------------
 
 def reached(metrics: dict, target: float | None, v_margin: float) -> bool | None:
-  """|achieved speed - target| < v_margin without falling; None without a target."""
+  """fitness.on_target of a result's nominal walk; None without a target."""
   if target is None:
     return None
-  return bool(not metrics["fell"] and abs(metrics["average_speed"] - target) < v_margin)
+  return fitness.on_target(metrics["average_speed"], target, bool(metrics["fell"]), v_margin)
 
 
 def replay_strides(opt, results: list[dict]) -> list[dict]:
@@ -132,16 +134,6 @@ def replay_strides(opt, results: list[dict]) -> list[dict]:
     out.append({"stride_length": s["stride_length"]["mean"],
                 "stride_period": s["stride_period"]["mean"], "n_strides": s["n_strides"]})
   return out
-
-
-def stat(values) -> dict:
-  """Mean, sample SD (None for fewer than two) and count of the finite values."""
-  x = np.asarray([v for v in values if v is not None], np.float64)
-  x = x[np.isfinite(x)]
-  if x.size == 0:
-    return {"mean": None, "sd": None, "n": 0}
-  return {"mean": float(x.mean()), "sd": float(x.std(ddof=1)) if x.size > 1 else None,
-          "n": int(x.size)}
 
 
 def _scaled(s: dict, factor: float) -> dict:
@@ -172,11 +164,11 @@ def summarize(robot, results: list[dict], strides: list[dict]) -> dict:
            "seeds": [i["seed"] for i in group],
            "reached": None if target is None else sum(bool(i["reached"]) for i in group),
            "fell": sum(bool(i["fell"]) for i in group),
-           "speed": stat(i["average_speed"] for i in group),
-           "stride_length": stat(i["stride_length"] for i in group),
-           "stride_period": stat(i["stride_period"] for i in group),
-           "cost_of_transport": stat(i["cost_of_transport"] for i in group),
-           "fitness": stat(i["fitness"] for i in group)}
+           "speed": A.stat(i["average_speed"] for i in group),
+           "stride_length": A.stat(i["stride_length"] for i in group),
+           "stride_period": A.stat(i["stride_period"] for i in group),
+           "cost_of_transport": A.stat(i["cost_of_transport"] for i in group),
+           "fitness": A.stat(i["fitness"] for i in group)}
     row["human_scale"] = {
         "target_speed": None if target is None else target / ratios.speed,
         "speed": _scaled(row["speed"], 1.0 / ratios.speed),

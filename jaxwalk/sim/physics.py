@@ -3,7 +3,7 @@
 The rigid-body dynamics come from the robot's MuJoCo model, computed either by planar.py's
 articulated-body algorithm specialized to the sagittal plane (`engine="planar"`, the
 default) or by MJX's generic pieces plus a tree-sparse LDL^T solve (`engine="mjx"`, kept as
-the reference: tests/test_planar.py checks that both give MuJoCo's accelerations).
+the reference: tests/test_physics.py checks that both give MuJoCo's accelerations).
 MuJoCo's own collisions, constraints and actuators are off (see the MJCF).  One step is
 
   observe:   kinematics at (q, v); each foot's twist (vx, vz, wy of the foot body's origin);
@@ -34,6 +34,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
+from jaxwalk.assembly.config import ENGINES
 from jaxwalk.model import contact
 from jaxwalk.sim import planar
 
@@ -51,7 +52,6 @@ def _import_mjx():
 mjx = _import_mjx()
 
 _TINY = 1e-9   # floor of a pivot of the (positive definite) system matrix
-ENGINES = ("planar", "mjx")
 
 
 class PhysicsModel(NamedTuple):

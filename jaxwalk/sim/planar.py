@@ -4,7 +4,7 @@ Walking is 2D (MODEL.md §1): every hinge of the model turns about the world y a
 every slide moves in the x-z plane.  For such a model MuJoCo's equations of motion
 restricted to its dofs involve only each body's mass, its centre of mass in x-z and its
 inertia about y through the COM (the out-of-plane terms act along the locked directions).
-This module computes the same accelerations MuJoCo would (tests/test_planar.py checks
+This module computes the same accelerations MuJoCo would (tests/test_physics.py checks
 them against MuJoCo and MJX) with Featherstone's articulated-body algorithm (RBDA, 2008,
 Table 7.1) in planar spatial vectors:
 

@@ -26,7 +26,7 @@ from jaxwalk.model import geometry
 from jaxwalk.model import initiation
 from jaxwalk.sim import physics
 from jaxwalk.assembly import scaling
-from jaxwalk.assembly.config import (ARM_JOINTS, ConfigError, HumanModel, RobotConfig,
+from jaxwalk.assembly.config import (ARM_JOINTS, LEG_ACTUATORS, ConfigError, HumanModel, RobotConfig,
                             load_controller_table, load_human_model, load_robot_config)
 from jaxwalk.model.contact import ContactParams
 from jaxwalk.model.fall import FallParams
@@ -37,7 +37,6 @@ from jaxwalk.model.reflex import ReflexConstants
 
 GRAVITY = 9.81
 ROOT_JOINTS = ("root_x", "root_z", "root_pitch")
-LEG_ACTUATORS = ("hip_L", "knee_L", "ankle_L", "hip_R", "knee_R", "ankle_R")
 _NO_VOLTAGE = 1e9   # an actuator without a supply voltage never saturates
 
 

@@ -143,10 +143,17 @@ def _as_robot(robot) -> Robot:
   return robot if isinstance(robot, Robot) else load_robot(robot)
 
 
+def push_speeds(key, n: int, sd):
+  """n random initial pushes [m/s]: forward speeds added to the standing start, normal with
+  standard deviation sd.  The one draw of every push: a search's walks (sd the robot's
+  perturbation_speed), a best's re-evaluations and the robustness table (twice that)."""
+  return sd * jax.random.normal(key, (n,), jnp.float32)
+
+
 def _pushes(robot: Robot, batch: int, key):
   if key is None:
     return jnp.zeros((batch,), jnp.float32)
-  return robot.perturbation_speed * jax.random.normal(key, (batch,), jnp.float32)
+  return push_speeds(key, batch, robot.perturbation_speed)
 
 
 def _check_duration(robot: Robot, duration: float):
