@@ -1,4 +1,4 @@
-"""Actuators and low-level control (MODEL.md §8, Tables B.1/B.2)."""
+"""Actuators and low-level control (docs/model.md §8, Tables B.1/B.2)."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Ground contact (MODEL.md §9, Table 3.2 CoMan) against hand computations."""
+"""Ground contact (docs/model.md §9, Table 3.2 CoMan) against hand computations."""
 
 import jax.numpy as jnp
 import numpy as np

@@ -1,4 +1,4 @@
-"""Metabolic energy (MODEL.md §10), staged fitness (§11) and falling."""
+"""Metabolic energy (docs/model.md §10), staged fitness (§11) and falling."""
 
 import jax
 import jax.numpy as jnp

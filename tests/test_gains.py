@@ -1,4 +1,4 @@
-"""Every controller gain is a human-scale value scaled by MODEL.md section 2 (issue 9)."""
+"""Every controller gain is a human-scale value scaled by docs/model.md section 2 (issue 9)."""
 
 import math
 import shutil
@@ -62,7 +62,7 @@ def test_an_override_replaces_one_entry_and_an_unknown_one_is_refused(tmp_path):
 
 
 def test_soft_limits_are_the_human_ranges_with_scaled_spring_dampers(coman):
-  # MODEL §4: a spring-damper beyond the musculoskeletal model's ranges (human.toml), human
+  # model.md §4: a spring-damper beyond the musculoskeletal model's ranges (human.toml), human
   # k = 1000 Nm/rad, d = 50 Nm s/rad, scaled by l m and l m sqrt(l).
   from jaxwalk.sim.walker import _spring_limit
   lm = coman.ratios.length * coman.ratios.mass

@@ -1,4 +1,4 @@
-"""Stance/swing state machine (MODEL.md §5) and the sensory delay line."""
+"""Stance/swing state machine (docs/model.md §5) and the sensory delay line."""
 
 import jax.numpy as jnp
 import numpy as np

@@ -1,4 +1,4 @@
-"""Muscle paths (MODEL.md §4) against hand computations, and the sign of every torque."""
+"""Muscle paths (docs/model.md §4) against hand computations, and the sign of every torque."""
 
 import math
 

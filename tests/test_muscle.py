@@ -1,4 +1,4 @@
-"""Hill muscle (MODEL.md §3) against values computed by hand."""
+"""Hill muscle (docs/model.md §3) against values computed by hand."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Reflex rules (MODEL.md §5) in stance and swing, each against a hand computation."""
+"""Reflex rules (docs/model.md §5) in stance and swing, each against a hand computation."""
 
 import jax
 import jax.numpy as jnp

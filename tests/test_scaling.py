@@ -1,4 +1,4 @@
-"""Dynamic scaling (MODEL.md §2) against the thesis's Table 4.2 and Appendix C."""
+"""Dynamic scaling (docs/model.md §2) against the thesis's Table 4.2 and Appendix C."""
 
 import math
 

@@ -64,7 +64,7 @@ def test_summary_per_target_speed(finished, coman):
                                  for b, v in zip(group, speeds))
     assert row["speed"]["mean"] == pytest.approx(np.mean(speeds))
     assert row["speed"]["sd"] == pytest.approx(np.std(speeds, ddof=1))
-    # Human scale (MODEL §12): V_H = V_R / sqrt(l), l = 0.52 m / 1 m.
+    # Human scale (model.md §12): V_H = V_R / sqrt(l), l = 0.52 m / 1 m.
     hs = row["human_scale"]
     assert hs["target_speed"] == pytest.approx(row["target_speed"] / math.sqrt(0.52))
     assert hs["speed"]["mean"] == pytest.approx(row["speed"]["mean"] / math.sqrt(0.52))

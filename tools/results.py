@@ -3,10 +3,10 @@
     python tools/results.py [--robots coman,nao,walkman,atlas] [--pushes 8]
 
 For each robot with robots/<robot>/params/natural.json: the 60 s replay's speed, cost of
-transport, stride length and period (robot and human scale, MODEL.md §12, from the gait
+transport, stride length and period (robot and human scale, docs/model.md §12, from the gait
 report's analysis), share of walking time on each joint's stop, the correlation of its hip,
 knee and ankle angle curves with the human means (Bovi 2011), its `jaxwalk evaluate` table,
-and the thesis's figures (MODEL §12).  Robots without a shipped gait are listed with what
+and the thesis's figures (model.md §12).  Robots without a shipped gait are listed with what
 their search reached.  Every number printed comes from a replay made by this script on the
 machine it runs on; the date and device are written at the top.
 
@@ -36,7 +36,7 @@ from jaxwalk.assembly.params import load_params_file  # noqa: E402
 from jaxwalk.sim.robot import load_robot  # noqa: E402
 from jaxwalk.search.run import device_description  # noqa: E402
 
-# MODEL.md §12, natural speed, three stages (cluster figures in brackets).
+# docs/model.md §12, natural speed, three stages (cluster figures in brackets).
 THESIS = {
     "nao": {"speed": "0.45", "cot": "~20", "stride": "-", "period": "0.97"},
     "coman": {"speed": "~0.8", "cot": "~6", "stride": "-", "period": "1.19"},

@@ -4,7 +4,7 @@
 
 Conditions, each one walk (the pushes N walks):
 
-  flat 60 s            the nominal walk the fitness is defined on (MODEL §11)
+  flat 60 s            the nominal walk the fitness is defined on (model.md §11)
   flat 90 s            half as long again
   push +-v             N walks with a random initial forward push of the pelvis, normal with
                        sd 2x the search's push (controller.toml search.perturbation_speed)

@@ -1,4 +1,4 @@
-"""Gait analysis of a recorded walk (thesis chapter 5, MODEL.md §12): gait events, strides,
+"""Gait analysis of a recorded walk (thesis chapter 5, docs/model.md §12): gait events, strides,
 gait-cycle averages and the comparison with adult human gait (Bovi et al. 2011).
 
 Pure numpy.  The inputs are a trajectory dict (rollout.trajectory_dict, cut with `cut`) and
@@ -11,7 +11,7 @@ Conventions (thesis section 5.2; human-gait README):
   * A stride is right heel strike to the next right heel strike; strides starting before the
     end of walk initiation are ignored and the first `skip` after it left out.
   * A heel strike is the vertical ground force of a foot rising through the stance threshold
-    (the controller's own, MODEL §1/§5), a toe off that force falling through it.
+    (the controller's own, model.md §1/§5), a toe off that force falling through it.
   * Angles in the human convention, degrees: hip flexion +, knee flexion +, ankle
     dorsiflexion +.  jaxwalk's qpos (MuJoCo, about +y) has hip flexion -, knee flexion +,
     ankle dorsiflexion -, so hip = -q_hip (thigh relative to pelvis, as Bovi's LAMB angle),
@@ -82,7 +82,7 @@ class Settings(NamedTuple):
 
 
 class Scale(NamedTuple):
-  """Robot numbers for body-weight and human-scale normalization (MODEL §2, §12)."""
+  """Robot numbers for body-weight and human-scale normalization (model.md §2, §12)."""
   mass: float            # [kg] robot, from the MJCF
   weight: float          # [N]
   leg_length: float      # [m] L_R

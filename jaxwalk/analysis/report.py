@@ -459,7 +459,7 @@ def report_html(data: dict, figs: dict, pics: dict, *, compare_link: str | None 
              "human scale</a></p>")
   b += [f"<p class='warn'>{html.escape(n)}</p>" for n in pics["notes"]]
   b.append("<h2>Key numbers</h2>" + _key_numbers(data) + "<p class='note'>Human scale: speed / "
-           "ratios.speed, length / ratios.length, period / ratios.time (thesis Table 5.2, MODEL.md "
+           "ratios.speed, length / ratios.length, period / ratios.time (thesis Table 5.2, docs/model.md "
            "&sect;12), metabolic power / (ratios.torque ratios.rate) per 80 kg; the human model has "
            "a 1 m leg and 80 kg.  Bovi's adults: 1.71 m tall, 68.5 kg.</p>")
   b.append("<h2>1. Gait events and strides</h2>" + _img(figs["timeline"], "Vertical foot forces and "

@@ -135,20 +135,20 @@ class RobotConfig:
   dt: float
   engine: str               # rigid-body terms: "planar" (default) or "mjx" (physics.py)
   init_duration: float
-  # gait state machine (MODEL §5)
+  # gait state machine (model.md §5)
   stance_threshold: float
   min_stance: float
   min_swing: float
   max_ankle_for_stance: float
   scale_durations: bool
-  # fitness (MODEL §11)
+  # fitness (model.md §11)
   d_min: float
   reference_duration: float
   speed_sigma: float
   v_margin: float
   swing_knee_flexion: float   # [rad] fitness factor target (fitness.knee_factor), 0: off
   x_ref_end_bounds: tuple[float, float]
-  # contact (MODEL §9)
+  # contact (model.md §9)
   k_z: float
   d_z: float
   k_xy: float
@@ -316,7 +316,7 @@ def load_controller_table(path: pathlib.Path = PACKAGE_DATA / "controller.toml")
 
 @dataclasses.dataclass(frozen=True)
 class MuscleSpec:
-  """One human muscle of jaxwalk/data/human.toml (MODEL §4 table, §7)."""
+  """One human muscle of jaxwalk/data/human.toml (model.md §4 table, §7)."""
   name: str
   F_max: float
   v_max: float            # [l_opt/s], positive as tabulated

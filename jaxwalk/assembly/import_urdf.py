@@ -116,7 +116,7 @@ dt = 0.0005
 init_duration = 2.0
 
 [gait]
-stance_threshold = {fmt(20.0 * mass / 31.0 if mass < 31.0 else 20.0)}   # N: 20 N (MODEL §1), lighter robots in proportion
+stance_threshold = {fmt(20.0 * mass / 31.0 if mass < 31.0 else 20.0)}   # N: 20 N (model.md §1), lighter robots in proportion
 min_stance = 0.2
 min_swing = 0.15
 max_ankle_for_stance = 0.6

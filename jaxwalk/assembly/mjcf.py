@@ -6,7 +6,7 @@ Input: a figures dict in the schema of ../shared/robot-data/*.json (segment mass
 of mass, inertia tensors, joint positions and ranges of the robot's public description,
 copied into the robot folder as figures.json; `jaxwalk import-urdf` produces the same dict
 from a URDF, jaxwalk/assembly/urdf.py) and the robot folder's robot.toml ([model], [contact],
-[armature], [sim]).  Output: a planar MJCF with MODEL.md §1's degrees of freedom -- root slide
+[armature], [sim]).  Output: a planar MJCF with docs/model.md §1's degrees of freedom -- root slide
 x, slide z, hinge pitch; hip, knee, ankle pitch per leg; and, where robot.toml keeps them,
 trunk pitch and shoulder and elbow pitch per arm.  Every other joint is locked at the
 nominal pose: its links are already lumped into the segments of the figures, and a
@@ -17,7 +17,7 @@ Body and joint names are fixed (pelvis, torso, thigh_L, shank_L, foot_L, upper_a
 forearm_L, ...; joints named after their role), which is how robot.py finds them.  The
 pelvis body's origin is the midpoint of the two hip-pitch joints (the figures' pelvis frame),
 so its height is the hip-midpoint height the fall test uses.  MuJoCo's own contacts,
-constraints and limits are off: jaxwalk computes the contact (MODEL §9) and the soft limits
+constraints and limits are off: jaxwalk computes the contact (model.md §9) and the soft limits
 itself; the joint ranges are written for those (and for viewers).
 """
 

@@ -1,4 +1,4 @@
-"""The 20 open parameters of the reflex controller (MODEL.md section 6, thesis Table 4.3).
+"""The 20 open parameters of the reflex controller (docs/model.md section 6, thesis Table 4.3).
 
 A parameter vector is a float array of length 20 in the order of `names`.  Bounds are the
 thesis's, the same for every robot except x_ref_end, which the robot's robot.toml gives.

@@ -1,4 +1,4 @@
-"""Dynamic scaling of the human model to a robot (MODEL.md section 2, thesis 4.3.1).
+"""Dynamic scaling of the human model to a robot (docs/model.md section 2, thesis 4.3.1).
 
 With l = L_R/L_H and m = M_R/M_H, keeping gravity fixed gives time sqrt(l), force m,
 torque l*m, speed sqrt(l) and normalized rate 1/sqrt(l) (thesis eqs. 4.1-4.5).
@@ -32,7 +32,7 @@ def ratios(leg_length: float, mass: float, human: HumanModel) -> Ratios:
 
 
 def scale_muscle(spec: MuscleSpec, r: Ratios) -> MuscleSpec:
-  """MODEL §2: F_max *= m; l_opt, l_slack, r_0 *= l; v_max [l_opt/s] *= 1/sqrt(l); mass *= m.
+  """model.md §2: F_max *= m; l_opt, l_slack, r_0 *= l; v_max [l_opt/s] *= 1/sqrt(l); mass *= m.
 
   Angles, rho and lambda are unchanged.
   """

@@ -1,6 +1,6 @@
 """Reading a URDF into the sagittal segment figures of a robot (the thesis's Appendix A).
 
-The walking model (MODEL.md section 1) keeps hip, knee and ankle pitch per leg, a trunk pitch
+The walking model (docs/model.md section 1) keeps hip, knee and ankle pitch per leg, a trunk pitch
 and shoulder/elbow pitch per arm, and locks every other joint.  This module turns a robot's
 URDF into the figures such a model needs, in exactly the schema of
 `../shared/robot-data/<robot>.json` (its README section 2 defines every convention used here):

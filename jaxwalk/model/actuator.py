@@ -1,4 +1,4 @@
-"""Joint actuators and their low-level torque controllers (MODEL.md section 8, thesis 3.1.2).
+"""Joint actuators and their low-level torque controllers (docs/model.md section 8, thesis 3.1.2).
 
 DC motor (NAO):  T = (k/R) V - (k^2/R) w                                   (thesis eq. 3.7)
   The motor's inductance is neglected, so the current follows the voltage at once and

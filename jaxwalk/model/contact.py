@@ -1,4 +1,4 @@
-"""Mesh spring-damper ground contact with stick-slip (MODEL.md section 9, thesis 3.1.3).
+"""Mesh spring-damper ground contact with stick-slip (docs/model.md section 9, thesis 3.1.3).
 
 Per contact point of the sole mesh, with ground height h(x) and penetration dz = h - z > 0:
   normal      F_z = k_z dz (1 - d_z zdot), clamped at >= 0 (so 0 once zdot >= 1/d_z)

@@ -1,4 +1,4 @@
-"""Sensory delay line: a ring buffer of past sensor vectors (MODEL.md section 5).
+"""Sensory delay line: a ring buffer of past sensor vectors (docs/model.md section 5).
 
 Each signal has its own delay, a whole number of steps >= 1 fixed when the robot is built.
 The slot of step k is k mod length, and k is the rollout's step counter, the same for every

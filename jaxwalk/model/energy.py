@@ -1,4 +1,4 @@
-"""Metabolic energy rate of each muscle (MODEL.md section 10; Bhargava et al. 2004, B04).
+"""Metabolic energy rate of each muscle (docs/model.md section 10; Bhargava et al. 2004, B04).
 
 E_dot = A_dot + M_dot + S_dot + B_dot + W_dot  [W], with
   A_dot = m [40 lam sin(pi S/2) + 133 (1 - lam)(1 - cos(pi S/2))]             activation
@@ -8,7 +8,7 @@ E_dot = A_dot + M_dot + S_dot + B_dot + W_dot  [W], with
   B_dot = 0.0225 m                                                            basal
 Lengthening makes S_dot negative; jaxwalk floors the heat-and-work part at zero, so a
 muscle never spends less than its basal rate (the negative-heat guard of B04's successors;
-MODEL §10 leaves it open).
+model.md §10 leaves it open).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """When a walk has ended in a fall, and when a particle's state has diverged.
 
-MODEL.md §11 leaves falling to the implementer.  jaxwalk calls it a fall when the hip
+docs/model.md §11 leaves falling to the implementer.  jaxwalk calls it a fall when the hip
 midpoint drops below a fraction of the leg length L_R (so the test scales with the robot)
 or the pelvis pitches past a fixed angle either way.  A state with a non-finite or absurd
 value counts as a fall too: that particle gets the fitness it had reached, never a NaN.

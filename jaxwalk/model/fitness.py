@@ -1,4 +1,4 @@
-"""Staged fitness of a walk (MODEL.md section 11, thesis 4.5.1).  Higher is better.
+"""Staged fitness of a walk (docs/model.md section 11, thesis 4.5.1).  Higher is better.
 
 Stages are entered in order; each scores 0..100 and the total is 100 per completed stage
 plus the current stage's score:
@@ -37,8 +37,9 @@ def params_for(robot, duration: float) -> FitnessParams:
 
 
 def knee_factor(mean_flexion, p: FitnessParams):
-  """The thesis's proposal for NAO's straight-kneed gaits (its chapter 6): a walk whose
-  swinging knees flex less than the target on average keeps only part of its fitness,
+  """For NAO's straight-kneed gaits (the thesis's 5.2.1 suggests rewarding knee flexion, as
+  an extra stage; jaxwalk makes it a factor): a walk whose swinging knees flex less than
+  the target on average keeps only part of its fitness,
   0.5 + 0.5 min(1, flexion / target); 1 when the term is off (target 0)."""
   if p.swing_knee_flexion <= 0.0:
     return 1.0
@@ -50,7 +51,7 @@ TARGET_STAGE = 4     # the stage of a walk at its target speed
 
 def on_target(speed, target_speed, fell, v_margin):
   """A walk is at its target speed when it did not fall and its average speed is within
-  v_margin of the target (MODEL §11): the entry into stage 4, and what a sweep counts as a
+  v_margin of the target (model.md §11): the entry into stage 4, and what a sweep counts as a
   target reached.  Works on Python numbers and on (traced) arrays alike."""
   return (abs(speed - target_speed) < v_margin) & ~fell if hasattr(fell, "dtype") else \
       bool(not fell and abs(speed - target_speed) < v_margin)

@@ -1,4 +1,4 @@
-"""Stance/swing state machine of each leg (MODEL.md section 5, thesis 4.3.2).
+"""Stance/swing state machine of each leg (docs/model.md section 5, thesis 4.3.2).
 
   stance --> swing   when the foot load < threshold and the stance lasted > min_stance
   swing  --> stance  when the load >= threshold, the swing lasted > min_swing and the ankle

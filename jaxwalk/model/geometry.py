@@ -1,4 +1,4 @@
-"""Muscle paths over the joints: MTU lengths, lever arms and joint torques (MODEL.md §4).
+"""Muscle paths over the joints: MTU lengths, lever arms and joint torques (docs/model.md §4).
 
 Leg muscles use Geyer & Herr's internal joint angles (radians):
 ankle phi_a = pi/2 + dorsiflexion, knee phi_k = pi - flexion, hip phi_h = pi - flexion.

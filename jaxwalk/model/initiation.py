@@ -1,4 +1,4 @@
-"""Walk initiation (MODEL.md section 7, thesis 4.2).
+"""Walk initiation (docs/model.md section 7, thesis 4.2).
 
 For the first `init_duration` seconds an impedance controller holds the hips and knees in
 the standing pose while the ankles move the centre of mass (COM) forward until it stands

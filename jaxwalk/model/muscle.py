@@ -1,9 +1,9 @@
-"""Hill-type muscle-tendon unit (MODEL.md section 3; Geyer & Herr 2010).
+"""Hill-type muscle-tendon unit (docs/model.md section 3; Geyer & Herr 2010).
 
 Sign convention: v_ce < 0 is shortening and v_max is negative (v_max = -v_table * l_opt).
 State per muscle: fibre length l_ce [m] and activation A.  Forces are computed from the
 current state; the fibre velocity comes from the force equilibrium
-F_se = A F_max f_l f_v + F_pe - F_be solved for f_v and inverted (MODEL §3).
+F_se = A F_max f_l f_v + F_pe - F_be solved for f_v and inverted (model.md §3).
 
 All functions are elementwise over arrays of muscles and safe in float32: every division
 has a floor, and the fibre velocity is bounded, so no particle produces NaN.
@@ -18,7 +18,7 @@ import jax.numpy as jnp
 
 
 class HillConstants(NamedTuple):
-  """Shape constants of MODEL §3, shared by every muscle."""
+  """Shape constants of model.md §3, shared by every muscle."""
   w: float = 0.56
   c: float = -2.995732273553991   # ln(0.05)
   N: float = 1.5
@@ -60,7 +60,7 @@ def force_length(l_ce, l_opt, k: HillConstants = HillConstants()):
 
 
 def force_velocity(v_ce, v_max, k: HillConstants = HillConstants()):
-  """f_v of MODEL §3: 1 at rest, 0 at v_ce = v_max (< 0), towards N + (N-1)/(7.56 K) lengthening."""
+  """f_v of model.md §3: 1 at rest, 0 at v_ce = v_max (< 0), towards N + (N-1)/(7.56 K) lengthening."""
   # Both branches are evaluated; guard each against its own pole on the other side.
   v_short = jnp.minimum(v_ce, 0.0)
   short = (v_max - v_short) / jnp.minimum(v_max + k.K * v_short, -_TINY)
@@ -106,7 +106,7 @@ def buffer_elastic(l_ce, l_opt, F_max, k: HillConstants = HillConstants()):
 
 
 def fibre_velocity(l_ce, act, l_mtu, p: MuscleParams, k: HillConstants = HillConstants()):
-  """Solve the MTU equilibrium for f_v and invert it (MODEL §3).
+  """Solve the MTU equilibrium for f_v and invert it (model.md §3).
 
   Returns (v_ce, F_se, f_l, f_v).
   """

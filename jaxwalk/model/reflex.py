@@ -1,10 +1,10 @@
-"""Leg reflex rules of the Geyer-Herr controller (MODEL.md section 5, thesis Appendix D).
+"""Leg reflex rules of the Geyer-Herr controller (docs/model.md section 5, thesis Appendix D).
 
 Every rule of one leg is here, stance and swing, as one pure function of the leg's delayed
 sensory state.  Forces are the muscle's own normalized force F/F_max, lengths l_ce/l_opt,
 theta the pelvis pitch from vertical (forward lean positive), F_leg this foot's vertical
 load.  [x]_+ = max(x, 0), [x]_- = min(x, 0).  The 700 N ground-force cap of the original
-controller is not applied (MODEL §5).
+controller is not applied (model.md §5).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from jaxwalk.model.geometry import LEG_MUSCLES
 
 
 class ReflexParams(NamedTuple):
-  """The 20 open parameters of MODEL §6, in its order; scalars (or batched arrays)."""
+  """The 20 open parameters of model.md §6, in its order; scalars (or batched arrays)."""
   S0_VAS: jax.Array
   G_SOL: jax.Array
   G_GAS: jax.Array
@@ -42,7 +42,7 @@ class ReflexParams(NamedTuple):
 
 
 class LegSensors(NamedTuple):
-  """Delayed sensory state of one leg (delays: MODEL §5, see walker.py)."""
+  """Delayed sensory state of one leg (delays: model.md §5, see walker.py)."""
   force: jax.Array     # (7,) F/F_max in LEG_MUSCLES order
   length: jax.Array    # (7,) l_ce/l_opt in LEG_MUSCLES order
   phi_k: jax.Array     # knee angle, GH internal [rad]
@@ -71,7 +71,7 @@ def _neg(x):
 
 
 def stance_stimulations(p: ReflexParams, s: LegSensors, c: ReflexConstants, trailing_dsup):
-  """Stance rules 1-7 (MODEL §5).  Returns (7,) stimulations, unclipped."""
+  """Stance rules 1-7 (model.md §5).  Returns (7,) stimulations, unclipped."""
   F, L = s.force, s.length
   load = jnp.abs(s.load) / c.weight
   sol = c.s_min + p.G_SOL * F[_IDX["SOL"]]
@@ -89,7 +89,7 @@ def stance_stimulations(p: ReflexParams, s: LegSensors, c: ReflexConstants, trai
 
 
 def swing_stimulations(p: ReflexParams, s: LegSensors, c: ReflexConstants):
-  """Swing rules 1-7 (MODEL §5).  Returns (7,) stimulations, unclipped."""
+  """Swing rules 1-7 (model.md §5).  Returns (7,) stimulations, unclipped."""
   F, L = s.force, s.length
   sol = jnp.asarray(c.s_min, jnp.float32) + 0.0 * p.G_SOL
   ta = c.s_min + p.G_TA_SW * _pos(L[_IDX["TA"]] - p.l_off_TA_SW)

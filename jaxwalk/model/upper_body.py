@@ -1,4 +1,4 @@
-"""Trunk and arm control (MODEL.md section 7, thesis 4.4).
+"""Trunk and arm control (docs/model.md section 7, thesis 4.4).
 
 The trunk joint tracks a constant angle with a PD torque reference (the thesis
 position-controls it).  Each arm has two virtual Hill muscles per joint (SET/SFL at the

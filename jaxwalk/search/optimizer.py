@@ -1,4 +1,4 @@
-"""CMA-ES over the 20 open parameters, one jitted call per generation (MODEL.md §6, §12).
+"""CMA-ES over the 20 open parameters, one jitted call per generation (docs/model.md §6, §12).
 
 The search runs in the unit box u in [0, 1]^20, mapped linearly to the bounds.  evosax has
 no bounds handling, so each sample is clipped into the box for its rollout and CMA-ES is

@@ -1,4 +1,4 @@
-"""Speed sweeps (MODEL.md §12, thesis section 5.4 and Fig. 5.26): independent CMA-ES instances
+"""Speed sweeps (docs/model.md §12, thesis section 5.4 and Fig. 5.26): independent CMA-ES instances
 at every (target speed, repeat), all in one batched rollout per generation (optimizer.py),
 then the statistics over the repeats of each target speed.
 
@@ -19,9 +19,9 @@ Its orbax checkpoints are pruned once it has finished (run.Run.prune_checkpoints
 
 An instance *reached* its target when its nominal walk (the re-evaluated choice, no push)
 did not fall and its average speed after initiation is within the robot's v_margin of the
-target (MODEL §11).  Stride length and period come from one recorded, batched replay of
+target (model.md §11).  Stride length and period come from one recorded, batched replay of
 every instance's nominal walk (analysis.py: right heel strike to right heel strike).  Human
-scale (MODEL §12, thesis Table 5.2): speed / sqrt(l), stride length / l, period / sqrt(l)
+scale (model.md §12, thesis Table 5.2): speed / sqrt(l), stride length / l, period / sqrt(l)
 with l = L_R / L_H (robot.ratios); the cost of transport is the same on both scales.
 """
 

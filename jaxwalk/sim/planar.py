@@ -1,6 +1,6 @@
 """Forward dynamics of a planar MuJoCo model by the articulated-body algorithm.
 
-Walking is 2D (MODEL.md §1): every hinge of the model turns about the world y axis and
+Walking is 2D (docs/model.md §1): every hinge of the model turns about the world y axis and
 every slide moves in the x-z plane.  For such a model MuJoCo's equations of motion
 restricted to its dofs involve only each body's mass, its centre of mass in x-z and its
 inertia about y through the COM (the out-of-plane terms act along the locked directions).

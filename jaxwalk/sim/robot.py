@@ -2,7 +2,7 @@
 
 `load_robot("coman")` reads robots/coman/robot.toml and its MJCF (written by jaxwalk.assembly.mjcf
 from the folder's figures), scales the human muscles and the human-scale controller
-constants of jaxwalk/data/controller.toml to the robot (scaling.py, MODEL.md §2), designs
+constants of jaxwalk/data/controller.toml to the robot (scaling.py, docs/model.md §2), designs
 the low-level SEA controllers (actuator.py), places the robot on the ground in its
 standing pose and resolves joint, body and site names to index arrays.  The code holds no
 robot's name or number: which sagittal joints exist (a trunk joint, arms), the actuator of
@@ -245,7 +245,7 @@ def _load(folder: str) -> Robot:
     raise ConfigError(f"{cfg.folder / 'robot.toml'} [overrides]: {e}") from None
   qpos0 = _standing_pose(m, cfg, dof, feet)
 
-  # Muscles in muscle_names order, scaled (MODEL §2).
+  # Muscles in muscle_names order, scaled (model.md §2).
   names = muscle_names(cfg)
   joints = muscle_joints(cfg)
   scaled = {k: scaling.scale_muscle(v, r) for k, v in human.muscles.items()}

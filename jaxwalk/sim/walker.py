@@ -43,7 +43,7 @@ from jaxwalk.model.geometry import LEG_MUSCLES
 # angle, knee rate, foot load; then pelvis pitch and pitch rate.
 _PER_LEG = 2 * len(LEG_MUSCLES) + 3
 N_SIGNALS = 2 * _PER_LEG + 2
-# Delay class of each leg muscle (MODEL §5): long SOL, TA, GAS; medium VAS; short HAM, GLU, HFL.
+# Delay class of each leg muscle (model.md §5): long SOL, TA, GAS; medium VAS; short HAM, GLU, HFL.
 _MUSCLE_DELAY = {"SOL": "long", "TA": "long", "GAS": "long", "VAS": "medium",
                  "HAM": "short", "GLU": "short", "HFL": "short"}
 RECENTER = 1.0   # [m] shift the world back by whole metres to keep float32 x small
@@ -139,7 +139,7 @@ def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
     sl = slice(side * n, (side + 1) * n)
     legs += [f_norm[sl], l_norm[sl],
              jnp.stack([jnp.pi - qpos[knees[side]], -qvel[knees[side]], load[side]])]
-  # theta: the pitch of the body that carries the IMU (MODEL §5), and its rate.
+  # theta: the pitch of the body that carries the IMU (model.md §5), and its rate.
   theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs)
   dtheta = sum(sign * qvel[d] for d, sign in robot.imu_dofs)
   return jnp.concatenate(legs + [jnp.stack([theta, dtheta])])
@@ -151,7 +151,7 @@ def _overshoot(q, ranges):
 
 
 def _spring_limit(q, qd, ranges, stiffness, damping):
-  """tau = -k (q - q_lim) - d qdot beyond a range, 0 inside (MODEL §4)."""
+  """tau = -k (q - q_lim) - d qdot beyond a range, 0 inside (model.md §4)."""
   over = _overshoot(q, ranges)
   return jnp.where(over != 0.0, -stiffness * over - damping * qd, 0.0)
 
@@ -255,7 +255,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
                           robot.reflex.s_min, robot.reflex.s_max)
 
   # Torque references in the robot's actuator order: legs, trunk, arms.  The musculoskeletal
-  # model's soft limits (MODEL §4) act on the joint like the ligaments they stand for, or join
+  # model's soft limits (model.md §4) act on the joint like the ligaments they stand for, or join
   # the muscle torques on their way through the actuator (human.toml [soft_limits] on_joint).
   q_mus, qd_mus = q[robot.muscle_dof], s.qvel[robot.muscle_dof]
   t_soft = _spring_limit(q_mus, qd_mus, robot.soft_limits, robot.soft_stiffness, robot.soft_damping)
