@@ -27,6 +27,20 @@ class ConfigError(ValueError):
   """A robot folder, config file or parameter file that jaxwalk cannot use."""
 
 
+MAX_DURATION = 3600.0     # [s] simulated per walk
+
+
+def check_duration(duration: float, init_duration: float, name: str = "duration") -> None:
+  """A walk must outlast the initiation phase, or there is no walking to score, and stay
+  within MAX_DURATION simulated seconds; `name` is how the caller's user wrote it."""
+  if not math.isfinite(duration):
+    raise ConfigError(f"{name} {duration}: must be a finite number of seconds")
+  if duration <= init_duration:
+    raise ConfigError(f"{name} {duration:g} must be longer than the {init_duration:g} s initiation")
+  if duration > MAX_DURATION:
+    raise ConfigError(f"{name} {duration:g} is over the {MAX_DURATION:g} s limit of one walk")
+
+
 class _Reader:
   """Typed access to a TOML table that names the file and key on every error."""
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 
-from jaxwalk.assembly.config import ConfigError
+from jaxwalk.assembly.config import MAX_DURATION, ConfigError
+from jaxwalk.assembly.config import check_duration as _check_duration
 
-MAX_DURATION = 3600.0     # [s] simulated per walk
 MAX_SPEED = 5.0           # [m/s] target speeds are in (0, MAX_SPEED)
 MAX_SEED = 2**31 - 1
 
@@ -49,14 +49,8 @@ def check_seed(option: str, value) -> None:
 
 
 def check_duration(duration: float, robot) -> None:
-  """A walk must outlast the initiation phase, or there is no walking to score; and stay
-  within MAX_DURATION simulated seconds."""
-  if not math.isfinite(duration):
-    raise ConfigError(f"--duration {duration}: must be a finite number of seconds")
-  if duration <= robot.init.duration:
-    raise ConfigError(f"--duration {duration:g} must be longer than the {robot.init.duration:g} s initiation")
-  if duration > MAX_DURATION:
-    raise ConfigError(f"--duration {duration:g} is over the {MAX_DURATION:g} s limit of one walk")
+  """config.check_duration for the --duration option of a command on `robot`."""
+  _check_duration(duration, robot.init.duration, "--duration")
 
 
 def check_run_options(*, popsize=None, generations=None, sigma=None, seed=None, repeats=None,

@@ -22,6 +22,7 @@ from jaxwalk.model import fitness as fitness_mod
 from jaxwalk.sim import walker
 from jaxwalk.model.contact import Ground, flat_ground
 from jaxwalk.assembly.params import as_reflex_params
+from jaxwalk.assembly.config import check_duration
 from jaxwalk.sim.robot import Robot, load_robot
 
 CHUNK = 500          # steps per early-stop check
@@ -157,9 +158,7 @@ def _pushes(robot: Robot, batch: int, key):
 
 
 def _check_duration(robot: Robot, duration: float):
-  if not (duration > robot.init.duration):
-    raise ValueError(f"duration {duration} s must be longer than the {robot.init.duration} s "
-                     "walk initiation")
+  check_duration(duration, robot.init.duration)
 
 
 def simulate(robot, params, *, duration: float = 60.0, key=None,
