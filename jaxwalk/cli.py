@@ -162,14 +162,16 @@ def rollout(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robo
             duration: float = typer.Option(60.0, help="simulated seconds"),
             speed: Optional[float] = typer.Option(None, help="target speed for the fitness [m/s]"),
             seed: Optional[int] = typer.Option(None, help="random initial push (none: nominal start)"),
-            json_out: bool = typer.Option(False, "--json", help="print the metrics as one JSON object")):
+            json_out: bool = typer.Option(False, "--json", help="print the metrics as one JSON object"),
+            torques: Optional[str] = typer.Option(None, help="torque variant (honest, legacy, "
+                                                  "soft_on_joint; default: the params file's, else honest)")):
   """Simulate one walk and print its metrics."""
   try:
     check_speed("--speed", speed)
     check_seed("--seed", seed)
-    from jaxwalk.assembly.params import load_params_file
+    from jaxwalk.assembly.params import file_torques, load_params_file
     from jaxwalk.sim.robot import load_robot
-    r = load_robot(robot)
+    r = load_robot(robot, torques=torques or file_torques(params))
     x = load_params_file(params, r.space)
     check_duration(duration, r)
   except ConfigError as e:
@@ -471,10 +473,10 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
     run.close()
 
 
-def _params_source(source: str, robot_option: str | None):
-  """(robot, params) from a params JSON (its 'robot' key picks the robot), 'mid'/'gh10', or a
-  run folder (its best.json)."""
-  from jaxwalk.assembly.params import load_params_file
+def _params_source(source: str, robot_option: str | None, torques: str | None = None):
+  """(robot, params) from a params JSON (its 'robot' key picks the robot, its 'torques' the
+  torque variant unless `torques` names one), 'mid'/'gh10', or a run folder (its best.json)."""
+  from jaxwalk.assembly.params import file_torques, load_params_file
   from jaxwalk.sim.robot import load_robot
   from jaxwalk.search.sweep import is_sweep
   path = pathlib.Path(source)
@@ -493,7 +495,7 @@ def _params_source(source: str, robot_option: str | None):
       name = json.loads(path.read_text()).get("robot")
     except (json.JSONDecodeError, AttributeError):
       name = None
-  r = load_robot(name or DEFAULT_ROBOT)
+  r = load_robot(name or DEFAULT_ROBOT, torques=torques or file_torques(path))
   return r, load_params_file(path if path.is_file() else source, r.space)
 
 
@@ -545,10 +547,13 @@ def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', 
              robot: Optional[str] = typer.Option(None, help=f"robot (default: the file's 'robot', else {DEFAULT_ROBOT})"),
              pushes: int = typer.Option(8, help="walks with a random initial push"),
              seed: int = typer.Option(0, help="seed of the pushes"),
-             json_out: bool = typer.Option(False, "--json", help="print the rows as one JSON list")):
-  """Robustness table: flat 60 and 90 s, random pushes, rows of bumps, small slopes."""
+             json_out: bool = typer.Option(False, "--json", help="print the rows as one JSON list"),
+             torques: Optional[str] = typer.Option(None, help="torque variant (honest, legacy, "
+                                                   "soft_on_joint; default: the params file's, else honest)")):
+  """Robustness table: flat 60 and 90 s, random pushes, rows of bumps, small slopes; per
+  joint of the flat walk what it went through (stops, soft limits, saturation, speed)."""
   try:
-    r, x = _params_source(source, robot)
+    r, x = _params_source(source, robot, torques)
     check_number("--pushes", pushes, 0, 1000, what="pushed walks")
     check_seed("--seed", seed)
   except ConfigError as e:
@@ -558,8 +563,10 @@ def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', 
   if json_out:
     typer.echo(json.dumps(rows))
   else:
-    typer.echo(f"{r.name}: {source}")
+    typer.echo(f"{r.name}: {source} (torques: {r.torques.name})")
     typer.echo(ev.table(rows))
+    typer.echo("")
+    typer.echo(ev.joint_table(rows[0]))
 
 
 @app.command()

@@ -2,7 +2,9 @@
 
 Every `robots/<robot>/params/*.json` that names its producing commands is a shipped result;
 its stored metrics are the nominal replay of the run that made it, so a replay here must
-give the same walk (within 2%: float32 rounding differs between batch sizes and devices).
+give the same walk (within 2%: float32 rounding differs between batch sizes and devices),
+under the torque variant the file records (config.TORQUES; "legacy" for the gaits found
+before issue 20).
 """
 
 import json
@@ -30,7 +32,7 @@ def test_shipped_gait_replays_within_two_percent(path):
   for key in ("params", "metrics", "commands", "seed", "generations", "popsize", "device",
               "versions"):
     assert key in shipped, f"{path.name} lacks {key}"
-  robot = load_robot(path.parents[1].name)
+  robot = load_robot(path.parents[1].name, torques=shipped.get("torques"))
   assert shipped["robot"] == robot.name
   x = [shipped["params"][n] for n in robot.space.names]
   target = shipped["target_speed"]

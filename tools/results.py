@@ -102,8 +102,8 @@ def early_stance_knee(tr):
 
 
 def robot_section(name: str, pushes: int) -> str:
-  robot = load_robot(name)
   path = ROBOTS_DIR / name / "params" / "natural.json"
+  robot = load_robot(name, torques=json.loads(path.read_text()).get("torques") if path.is_file() else None)
   lines = [f"## {name}", ""]
   if not path.is_file():
     notes = ROBOTS_DIR / name / "params" / "README.md"

@@ -37,7 +37,7 @@ def main(argv):
   best = json.loads((run_dir / "best.json").read_text())
   runs = best["runs"] if "runs" in best else [best]
   entry = dict(runs[index])
-  robot = load_robot(entry["robot"])
+  robot = load_robot(entry["robot"], torques=entry.get("torques"))
   x = [entry["params"][n] for n in robot.space.names]
   replay = R.rollout(robot, x, target_speed=entry["target_speed"], duration=entry["duration"])
   stored = entry["metrics"]

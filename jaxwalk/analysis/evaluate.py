@@ -16,7 +16,10 @@ Conditions, each one walk (the pushes N walks):
                        this is the small-slope approximation)
 
 All 60 s conditions run as one jitted batched call (one ground per walk); the 90 s walk is a
-second call.  Per condition: survived or fell, distance, time walked, speed, CoT, fitness.
+second call.  Per condition: survived or fell, distance, time walked, speed, CoT (the
+muscles' metabolic energy), electrical CoT (every actuator's copper losses and mechanical
+power), fitness, and per joint what it went through (rollout.joint_dict; joint_table
+prints the nominal walk's).
 """
 
 from __future__ import annotations
@@ -64,10 +67,11 @@ def evaluate(robot, params, *, pushes: int = 8, seed: int = 0, duration: float =
   m = rollout.metrics(robot, states, duration, jnp.float32(0.0), False)
   out = []
   for i, (label, _, p) in enumerate(rows):
-    d = rollout.metrics_dict(m, i)
+    d = rollout.metrics_dict(m, i, robot)
     out.append({"condition": label, "duration": duration, "push": p, "survived": not d["fell"], **d})
   long = rollout.simulate(robot, batch[:1], duration=long_duration)
-  d = rollout.metrics_dict(rollout.metrics(robot, long, long_duration, jnp.float32(0.0), False), 0)
+  d = rollout.metrics_dict(rollout.metrics(robot, long, long_duration, jnp.float32(0.0), False), 0,
+                           robot)
   out.insert(1, {"condition": f"flat {long_duration:g} s", "duration": long_duration, "push": 0.0,
                  "survived": not d["fell"], **d})
   return out
@@ -75,12 +79,40 @@ def evaluate(robot, params, *, pushes: int = 8, seed: int = 0, duration: float =
 
 def table(rows: list[dict]) -> str:
   """Markdown table of evaluate()'s rows."""
-  lines = ["| condition | survived | distance [m] | walked [s] | speed [m/s] | CoT [J/(m kg)] |",
-           "|---|:---:|---:|---:|---:|---:|"]
+  lines = ["| condition | survived | distance [m] | walked [s] | speed [m/s] | CoT [J/(m kg)] "
+           "| electrical CoT [J/(m kg)] |",
+           "|---|:---:|---:|---:|---:|---:|---:|"]
+  fmt = lambda v: "-" if v is None else f"{v:.2f}"
   for r in rows:
-    cot = "-" if r["cost_of_transport"] is None else f"{r['cost_of_transport']:.2f}"
     lines.append(f"| {r['condition']} | {'yes' if r['survived'] else 'fell'} | {r['distance']:.2f} | "
-                 f"{r['time_walked']:.1f} | {r['average_speed']:.3f} | {cot} |")
+                 f"{r['time_walked']:.1f} | {r['average_speed']:.3f} | {fmt(r['cost_of_transport'])} "
+                 f"| {fmt(r.get('electrical_cost_of_transport'))} |")
   survived = sum(r["survived"] for r in rows)
-  lines.append(f"\n{survived} of {len(rows)} walks survived.")
+  lines.append(f"\n{survived} of {len(rows)} walks survived.  CoT: {rollout.COT_COUNTS}; "
+               f"electrical CoT: {rollout.ECOT_COUNTS}.")
+  return "\n".join(lines)
+
+
+JOINT_COLUMNS = (("soft_share", "on soft limit", "{:.1%}"), ("stop_share", "on stop", "{:.1%}"),
+                 ("peak_stop_torque", "peak stop [Nm]", "{:.1f}"),
+                 ("peak_soft_torque", "peak soft [Nm]", "{:.1f}"),
+                 ("torque_limit", "rating [Nm]", "{:.1f}"),
+                 ("saturation_share", "at voltage", "{:.1%}"),
+                 ("torque_limit_share", "at torque limit", "{:.1%}"),
+                 ("peak_speed", "peak speed [rad/s]", "{:.2f}"),
+                 ("speed_limit", "speed limit [rad/s]", "{:.2f}"),
+                 ("off_actuator_share", "off actuator", "{:.1%}"))
+
+
+def joint_table(row: dict) -> str:
+  """Markdown table of one walk's per-joint log (a row with 'joints', rollout.joint_dict):
+  shares of the walking time after initiation; 'off actuator' is the share of the joint's
+  torque impulse that did not come from its actuator (hardware stops, and soft limits where
+  they act on the joint)."""
+  joints = row.get("joints") or {}
+  head = "| joint | " + " | ".join(c[1] for c in JOINT_COLUMNS) + " |"
+  lines = [f"Per joint, {row['condition']}:", "", head, "|---|" + "---:|" * len(JOINT_COLUMNS)]
+  for name, j in joints.items():
+    cells = ["-" if j[k] is None else f.format(j[k]) for k, _, f in JOINT_COLUMNS]
+    lines.append(f"| {name} | " + " | ".join(cells) + " |")
   return "\n".join(lines)

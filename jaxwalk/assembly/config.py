@@ -100,6 +100,47 @@ ACTUATOR_KINDS = ("sea", "dc", "torque")
 
 
 @dataclasses.dataclass(frozen=True)
+class Torques:
+  """How every torque reaches a joint (issue 20; docs/MODELLING.md "Torques").
+
+  soft_limits "actuator": the musculoskeletal model's soft limits join the controller's
+    torque reference, so they pass the joint's torque limit and actuator like any command;
+    "joint": they act on the joint directly, outside every actuator (GH10's ligaments).
+  push_only_stops: a hardware stop's spring-damper only pushes out of the stop (its damper
+    never pulls the joint in); False: the plain spring-damper.
+  stops: the controller.toml section of the stops' stiffness and damping.
+  bemf_compensation: None: robot.toml [actuators] bemf_compensation; else this.
+  legacy_ratings: the torque limits of robot.toml [legacy.torque_limit] where it has them.
+  """
+  name: str
+  soft_limits: str
+  push_only_stops: bool
+  stops: str
+  bemf_compensation: bool | None
+  legacy_ratings: bool
+
+
+# "honest": what the robot's hardware could do (the default).  "legacy": the physics the
+# shipped gaits were found under before issue 20, bit for bit; used only where a params
+# file records it.  "soft_on_joint": honest, but with the soft limits on the joint, to
+# compare.
+TORQUES = {
+    "honest": Torques("honest", "actuator", True, "stops", None, False),
+    "legacy": Torques("legacy", "joint", False, "limits", True, True),
+    "soft_on_joint": Torques("soft_on_joint", "joint", True, "stops", None, False),
+}
+DEFAULT_TORQUES = "honest"
+
+
+def torques_variant(name: str | None) -> Torques:
+  """The named torque variant (None: the default)."""
+  key = DEFAULT_TORQUES if name is None else name
+  if key not in TORQUES:
+    raise ConfigError(f"unknown torques variant {name!r} (one of {', '.join(TORQUES)})")
+  return TORQUES[key]
+
+
+@dataclasses.dataclass(frozen=True)
 class ActuatorType:
   """One actuator type of the thesis's Appendix B (joint-side figures).
 
@@ -163,6 +204,7 @@ class RobotConfig:
   actuator_types: dict
   actuator_of_joint: dict
   bemf_compensation: bool
+  legacy_torque_limit: dict  # joint kind -> [Nm], robot.toml [legacy.torque_limit]
   armature: dict            # joint kind -> kg m^2 (robot data or the scaled default)
   overrides: dict           # "section.name" -> value replacing a controller.toml entry
 
@@ -264,6 +306,10 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
       sub = ov.sub(section)
       for key in sub.table:
         overrides[f"{section}.{key}"] = sub.number(key)
+  legacy_limit = {}
+  if r.has("legacy") and r.sub("legacy").has("torque_limit"):
+    tl = r.sub("legacy").sub("torque_limit")
+    legacy_limit = {k: tl.number(k, positive=True) for k in tl.table}
   init_pose = {k: pose.number(k) for k in POSE_JOINTS
                if k in ("hip", "knee") or (k == "trunk" and trunk_joint) or (k in ARM_JOINTS and arms)}
 
@@ -291,7 +337,8 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
       points_x=contact.numbers("points_x"), points_y=contact.numbers("points_y"),
       sole_z=contact.number("sole_z"),
       init_pose=init_pose, actuator_types=types, actuator_of_joint=joint_types,
-      bemf_compensation=act.boolean("bemf_compensation"), armature=armature, overrides=overrides)
+      bemf_compensation=act.boolean("bemf_compensation"),
+      legacy_torque_limit=legacy_limit, armature=armature, overrides=overrides)
 
 
 CONTROLLER_KINDS = ("dimensionless", "angle", "time", "frequency", "speed", "torque", "rot_stiffness",
@@ -338,7 +385,6 @@ class HumanModel:
   k_phi: float
   scale_time: bool
   soft_limits: dict     # joint kind -> (lower, upper) [rad], MuJoCo angles
-  soft_limits_on_joint: bool   # True: on the joint; False: added to the actuators' torque references
   w: float
   c: float
   N: float
@@ -375,7 +421,6 @@ def load_human_model(path: pathlib.Path = PACKAGE_DATA / "human.toml") -> HumanM
       s_min=neural.number("s_min", positive=True), s_max=neural.number("s_max", positive=True),
       k_phi=neural.number("k_phi", nonneg=True), scale_time=neural.boolean("scale_time"),
       soft_limits={k: r.sub("soft_limits").interval(k) for k in ("hip", "knee", "ankle", "shoulder", "elbow")},
-      soft_limits_on_joint=r.sub("soft_limits").boolean("on_joint"),
       w=hill.number("w", positive=True), c=hill.number("c"), N=hill.number("N", positive=True),
       K=hill.number("K", positive=True), eps_ref=hill.number("eps_ref", positive=True),
       muscles=muscles)

@@ -106,5 +106,21 @@ def load_params_file(path: str | pathlib.Path, ps: ParamSpace) -> np.ndarray:
   return ps.check(value, where=str(p))
 
 
+def file_torques(path: str | pathlib.Path) -> str | None:
+  """The torque variant a parameter file records ("torques", config.TORQUES), None if it
+  records none (or is "mid"/"gh10" or unreadable: load_params_file reports those)."""
+  p = pathlib.Path(str(path))
+  if str(path) in ("mid", "gh10") or not p.is_file():
+    return None
+  try:
+    raw = json.loads(p.read_text())
+  except (OSError, json.JSONDecodeError):
+    return None
+  value = raw.get("torques") if isinstance(raw, dict) else None
+  if value is not None and not isinstance(value, str):
+    raise ConfigError(f"{p}: torques: must be a variant name, got {value!r}")
+  return value
+
+
 def to_named(x) -> dict:
   return {n: float(v) for n, v in zip(NAMES, np.asarray(x).tolist())}

@@ -14,7 +14,14 @@ motor tracks theta_l + T_ref/K_s, the angle at which the spring carries T_ref, w
 i.e. a torque feedforward, a PD loop on the motor, and optionally back-EMF compensation.
 The gains place the motor's closed loop (load held) at a chosen bandwidth and damping.
 Every controller's voltage saturates at the motor's supply voltage, and the joint's torque
-limit clips the reference before it (walker.py), as the hardware would.
+limit clips the reference before it (walker.py), as the hardware would.  The thesis did not
+compensate the back-EMF (its 3.1.2); robot.toml [actuators] bemf_compensation says whether
+jaxwalk does (off by default, docs/MODELLING.md "Torques").
+
+Ratings and energy from the same model (thesis 3.1.2, eqs. 3.5-3.7):
+  no-load speed at the supply voltage   w_0 = V_max (k/R) / (k^2/R) = V_max / k
+  copper loss                           R I^2 = R (T_m / k)^2 = T_m^2 / (k^2/R)
+  electrical power                      V I = R I^2 + T_m w_m
 """
 
 from __future__ import annotations
@@ -57,6 +64,29 @@ def design_gains(J_m, k_over_R, bemf, K_s, D_s, bandwidth_hz, damping_ratio, com
   return kp, kd
 
 
+class MotorOut(NamedTuple):
+  """What one actuator step did, per joint (for the metrics and the electrical energy)."""
+  torque: jax.Array        # link torque [Nm]
+  motor_torque: jax.Array  # T_m, the motor's electromagnetic torque, joint side [Nm]
+  motor_speed: jax.Array   # w_m, joint side [rad/s]
+  saturated: jax.Array     # bool: the controller asked for more than the supply voltage
+
+
+def no_load_speed(k_over_R, bemf, v_max):
+  """w_0 = V_max (k/R) / (k^2/R): where T = (k/R) V - (k^2/R) w reaches 0 at full voltage."""
+  return v_max * k_over_R / bemf
+
+
+def copper_loss(motor_torque, bemf):
+  """R I^2 with I = T_m / k: T_m^2 / (k^2/R) [W] (bemf = k^2/R > 0)."""
+  return motor_torque * motor_torque / bemf
+
+
+def electrical_power(motor_torque, motor_speed, bemf):
+  """V I = R I^2 + T_m w_m [W], negative while the motor brakes more than it loses."""
+  return copper_loss(motor_torque, bemf) + motor_torque * motor_speed
+
+
 def sea_init(q_l, torque, p: SeaParams) -> SeaState:
   """Motor at rest with the spring already carrying `torque`."""
   return SeaState(theta_m=q_l + torque / p.K_s, omega_m=jnp.zeros_like(q_l))
@@ -67,21 +97,34 @@ def sea_load_torque(s: SeaState, q_l, w_l, p: SeaParams):
   return p.K_s * (s.theta_m - q_l) + p.D_s * (s.omega_m - w_l)
 
 
+def sea_demand(s: SeaState, torque_ref, q_l, w_l, p: SeaParams):
+  """The low-level controller's voltage before the supply saturates it."""
+  theta_ref = q_l + torque_ref / p.K_s
+  return (torque_ref / p.k_over_R + p.kp * (theta_ref - s.theta_m) + p.kd * (w_l - s.omega_m)
+          + p.compensate * p.bemf / p.k_over_R * s.omega_m)
+
+
 def sea_voltage(s: SeaState, torque_ref, q_l, w_l, p: SeaParams):
   """The low-level controller's voltage, saturated at the supply voltage."""
-  theta_ref = q_l + torque_ref / p.K_s
-  volts = (torque_ref / p.k_over_R + p.kp * (theta_ref - s.theta_m) + p.kd * (w_l - s.omega_m)
-           + p.compensate * p.bemf / p.k_over_R * s.omega_m)
-  return jnp.clip(volts, -p.v_max, p.v_max)
+  return jnp.clip(sea_demand(s, torque_ref, q_l, w_l, p), -p.v_max, p.v_max)
+
+
+def sea_advance(s: SeaState, torque_ref, q_l, w_l, p: SeaParams, dt):
+  """One semi-implicit Euler step.  Returns (next state, MotorOut at the current state)."""
+  t_load = sea_load_torque(s, q_l, w_l, p)
+  demand = sea_demand(s, torque_ref, q_l, w_l, p)
+  volts = jnp.clip(demand, -p.v_max, p.v_max)
+  t_motor = p.k_over_R * volts - p.bemf * s.omega_m
+  omega = s.omega_m + dt * (t_motor - t_load) / p.J_m
+  out = MotorOut(torque=t_load, motor_torque=t_motor, motor_speed=s.omega_m,
+                 saturated=jnp.abs(demand) > p.v_max)
+  return SeaState(theta_m=s.theta_m + dt * omega, omega_m=omega), out
 
 
 def sea_step(s: SeaState, torque_ref, q_l, w_l, p: SeaParams, dt):
   """One semi-implicit Euler step.  Returns (next state, link torque at the current state)."""
-  t_load = sea_load_torque(s, q_l, w_l, p)
-  volts = sea_voltage(s, torque_ref, q_l, w_l, p)
-  t_motor = p.k_over_R * volts - p.bemf * s.omega_m
-  omega = s.omega_m + dt * (t_motor - t_load) / p.J_m
-  return SeaState(theta_m=s.theta_m + dt * omega, omega_m=omega), t_load
+  s, out = sea_advance(s, torque_ref, q_l, w_l, p, dt)
+  return s, out.torque
 
 
 class DcParams(NamedTuple):
@@ -96,13 +139,23 @@ def dc_torque(volts, omega, p: DcParams):
   return p.k_over_R * volts - p.bemf * omega
 
 
+def dc_demand(torque_ref, omega, p: DcParams):
+  """Open-loop torque control: feedforward, with optional back-EMF compensation."""
+  return (torque_ref + p.compensate * p.bemf * omega) / p.k_over_R
+
+
 def dc_voltage(torque_ref, omega, p: DcParams):
-  """Open-loop torque control: feedforward, with optional back-EMF compensation, saturated
-  at the supply voltage."""
-  volts = (torque_ref + p.compensate * p.bemf * omega) / p.k_over_R
-  return jnp.clip(volts, -p.v_max, p.v_max)
+  """dc_demand saturated at the supply voltage."""
+  return jnp.clip(dc_demand(torque_ref, omega, p), -p.v_max, p.v_max)
+
+
+def dc_out(torque_ref, omega, p: DcParams) -> MotorOut:
+  """What a DC-motor joint does for a torque command at joint speed omega."""
+  demand = dc_demand(torque_ref, omega, p)
+  t = dc_torque(jnp.clip(demand, -p.v_max, p.v_max), omega, p)
+  return MotorOut(torque=t, motor_torque=t, motor_speed=omega, saturated=jnp.abs(demand) > p.v_max)
 
 
 def dc_step(torque_ref, omega, p: DcParams):
   """The torque a DC-motor joint delivers for a torque command at joint speed omega."""
-  return dc_torque(dc_voltage(torque_ref, omega, p), omega, p)
+  return dc_out(torque_ref, omega, p).torque

@@ -168,7 +168,7 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
   finally:
     ckpt.close()
   best, mean = opt.best_params(state), opt.mean_params(state)
-  return [{"robot": robot.name, "params": params_mod.to_named(best[r]),
+  return [{"robot": robot.name, "torques": robot.torques.name, "params": params_mod.to_named(best[r]),
            "cma_mean": params_mod.to_named(mean[r]),
            "target_speed": spec.target_speed, "seed": spec.seed, "generation": latest,
            "best_fitness_during_search": float(np.asarray(state.best_fitness)[r]),
@@ -310,6 +310,7 @@ class Run:
     for r, (spec, pick) in enumerate(zip(self.cfg.runs, picks)):
       results.append({
           "robot": self.robot.name,
+          "torques": self.robot.torques.name,
           "params": params_mod.to_named(pick["params"]),
           "metrics": pick["nominal"],
           "reevaluations": pick["reevaluations"],

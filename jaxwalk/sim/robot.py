@@ -26,8 +26,9 @@ from jaxwalk.model import geometry
 from jaxwalk.model import initiation
 from jaxwalk.sim import physics
 from jaxwalk.assembly import scaling
-from jaxwalk.assembly.config import (ARM_JOINTS, ConfigError, HumanModel, RobotConfig,
-                            load_controller_table, load_human_model, load_robot_config)
+from jaxwalk.assembly.config import (ARM_JOINTS, ConfigError, HumanModel, RobotConfig, Torques,
+                            load_controller_table, load_human_model, load_robot_config,
+                            torques_variant)
 from jaxwalk.model.contact import ContactParams
 from jaxwalk.model.fall import FallParams
 from jaxwalk.model.gait_state import GaitParams
@@ -82,7 +83,9 @@ class Robot:
   sea_index: np.ndarray       # actuators driven by SEAs, in actuator order
   dc_index: np.ndarray
   torque_index: np.ndarray
-  torque_limit: np.ndarray    # (A,) [Nm]
+  torque_limit: np.ndarray    # (A,) [Nm], the joint's rating: it clips the torque reference
+  speed_limit: np.ndarray     # (A,) [rad/s] the motor's no-load speed at its supply voltage (inf: none)
+  copper_coef: np.ndarray     # (A,) 1/(k^2/R) [W/Nm^2]: copper loss = coef T_m^2 (0: ideal source)
   muscle_names: tuple
   muscle_dof: np.ndarray      # (J,) dofs of the muscle joints
   muscle_act: np.ndarray      # (J,) actuator index of each muscle joint
@@ -96,10 +99,12 @@ class Robot:
   limits: np.ndarray          # (A, 2) the hardware's joint ranges (mechanical stops beyond)
   limit_stiffness: float
   limit_damping: float
+  push_only_stops: bool       # the stops only push (config.Torques)
   soft_limits: np.ndarray     # (J, 2) the musculoskeletal model's ranges of the muscle joints
   soft_stiffness: float
   soft_damping: float
   soft_on_joint: bool         # the soft limits act on the joint (else through the actuator)
+  torques: Torques            # the torque variant these fields were built for
   upper: UpperBody
   gait: GaitParams
   reflex: ReflexConstants
@@ -185,23 +190,33 @@ def _kind_of(joint: str) -> str:
   return joint.split("_")[0]
 
 
-def _actuators(cfg: RobotConfig, acts: tuple, gains: dict, r: scaling.Ratios):
-  """Per actuator its type; SEA and DC parameter arrays; the torque limits."""
+def _actuators(cfg: RobotConfig, acts: tuple, gains: dict, r: scaling.Ratios, tq: Torques):
+  """Per actuator its type; SEA and DC parameter arrays; the torque limits, no-load speeds
+  and copper-loss coefficients."""
   f32 = lambda a: jnp.asarray(np.asarray(a, np.float64), jnp.float32)
   kinds, limit, sea, dc = [], [], {k: [] for k in actuator.SeaParams._fields}, \
       {k: [] for k in actuator.DcParams._fields}
-  comp = 1.0 if cfg.bemf_compensation else 0.0
+  speed, copper = [], []
+  compensate = cfg.bemf_compensation if tq.bemf_compensation is None else tq.bemf_compensation
+  comp = 1.0 if compensate else 0.0
   for name in acts:
     kind = _kind_of(name)
     t = cfg.actuator_types[cfg.actuator_of_joint[kind]]
     kinds.append(t.kind)
-    limit.append(t.torque_limit if t.torque_limit is not None else gains[f"torque_limit.{kind}"])
+    if tq.legacy_ratings and kind in cfg.legacy_torque_limit:
+      limit.append(cfg.legacy_torque_limit[kind])
+    else:
+      limit.append(t.torque_limit if t.torque_limit is not None else gains[f"torque_limit.{kind}"])
     v_max = t.voltage if t.voltage is not None else _NO_VOLTAGE
+    ideal = t.kind == "torque" or t.bemf <= 0.0
+    speed.append(np.inf if ideal or t.voltage is None
+                 else actuator.no_load_speed(t.k_over_R, t.bemf, t.voltage))
+    copper.append(0.0 if ideal else 1.0 / t.bemf)
     if t.kind == "sea":
       band = gains["actuators." + ("arm" if kind in ARM_JOINTS else kind if kind == "trunk" else "leg")
                    + "_bandwidth"]
       kp, kd = actuator.design_gains(t.J_m, t.k_over_R, t.bemf, t.K_s, t.D_s, band,
-                                     gains["actuators.damping_ratio"], cfg.bemf_compensation)
+                                     gains["actuators.damping_ratio"], compensate)
       for k, v in (("J_m", t.J_m), ("k_over_R", t.k_over_R), ("bemf", t.bemf), ("K_s", t.K_s),
                    ("D_s", t.D_s), ("kp", kp), ("kd", kd), ("compensate", comp), ("v_max", v_max)):
         sea[k].append(v)
@@ -210,7 +225,7 @@ def _actuators(cfg: RobotConfig, acts: tuple, gains: dict, r: scaling.Ratios):
         dc[k].append(v)
   index = lambda k: np.array([i for i, kk in enumerate(kinds) if kk == k], np.int32)
   return (tuple(kinds), index("sea"), index("dc"), index("torque"), np.array(limit),
-          actuator.SeaParams(**{k: f32(v) for k, v in sea.items()}),
+          np.array(speed), np.array(copper, np.float32), actuator.SeaParams(**{k: f32(v) for k, v in sea.items()}),
           actuator.DcParams(**{k: f32(v) for k, v in dc.items()}))
 
 
@@ -226,7 +241,8 @@ def _imu_dofs(pm: physics.PhysicsModel, m: mujoco.MjModel, body: int) -> tuple:
 
 
 @functools.lru_cache(maxsize=None)
-def _load(folder: str) -> Robot:
+def _load(folder: str, torques: str) -> Robot:
+  tq = torques_variant(torques)
   cfg = load_robot_config(folder)
   human = load_human_model()
   try:
@@ -261,7 +277,8 @@ def _load(folder: str) -> Robot:
       lam=f32([scaled[k].lam for k in kinds]))
   geo = geometry.build(scaled, names, joints)
 
-  act_kinds, sea_i, dc_i, torque_i, torque_limit, sea, dc = _actuators(cfg, acts, gains, r)
+  act_kinds, sea_i, dc_i, torque_i, torque_limit, speed_limit, copper, sea, dc = \
+      _actuators(cfg, acts, gains, r, tq)
   act_dof = np.array([dof[n] for n in acts])
   dof_actuator = np.full(m.nv, -1, np.int32)
   dof_actuator[act_dof] = np.arange(len(acts))
@@ -304,16 +321,17 @@ def _load(folder: str) -> Robot:
       cfg=cfg, human=human, ratios=r, gains=types.MappingProxyType(dict(gains)), mj_model=m,
       physics=pm, space=space(cfg), qpos0=qpos0, dof=dof, actuators=acts, act_dof=act_dof,
       dof_actuator=dof_actuator, act_kinds=act_kinds, sea_index=sea_i, dc_index=dc_i,
-      torque_index=torque_i, torque_limit=torque_limit, muscle_names=names,
+      torque_index=torque_i, torque_limit=torque_limit, speed_limit=speed_limit,
+      copper_coef=copper, muscle_names=names,
       muscle_dof=np.array([dof[n] for n in joints]),
       muscle_act=np.array([acts.index(n) for n in joints]), agonist_pairs=agonists,
       imu_dofs=_imu_dofs(pm, m, imu_body), muscles=muscles, geometry=geo,
       hill=HillConstants(w=human.w, c=human.c, N=human.N, K=human.K, eps_ref=human.eps_ref),
-      sea=sea, dc=dc, limits=limits, limit_stiffness=g["limits.stiffness"],
-      limit_damping=g["limits.damping"],
+      sea=sea, dc=dc, limits=limits, limit_stiffness=g[f"{tq.stops}.stiffness"],
+      limit_damping=g[f"{tq.stops}.damping"], push_only_stops=tq.push_only_stops,
       soft_limits=np.array([human.soft_limits[_kind_of(j)] for j in joints], np.float64),
       soft_stiffness=g["soft_limits.stiffness"], soft_damping=g["soft_limits.damping"],
-      soft_on_joint=human.soft_limits_on_joint,
+      soft_on_joint=tq.soft_limits == "joint", torques=tq,
       upper=upper, gait=gait,
       reflex=ReflexConstants(s_min=human.s_min, s_max=human.s_max, k_phi=human.k_phi, weight=weight),
       contact=ContactParams(cfg.k_z, cfg.d_z, cfg.k_xy, cfg.d_xy, cfg.mu, cfg.stiction_speed),
@@ -324,7 +342,8 @@ def _load(folder: str) -> Robot:
       cot_sigma=g["fitness.cot_sigma"], mass=mass, weight=weight, dt=cfg.dt)
 
 
-def load_robot(robot: str | pathlib.Path) -> Robot:
-  """The robot named under robots/ or at a folder path (cached: loaded once per folder)."""
+def load_robot(robot: str | pathlib.Path, torques: str | None = None) -> Robot:
+  """The robot named under robots/ or at a folder path, under the torque variant `torques`
+  (config.TORQUES; None: the default) -- cached: loaded once per folder and variant."""
   from jaxwalk.assembly.config import resolve_robot_dir
-  return _load(str(resolve_robot_dir(robot)))
+  return _load(str(resolve_robot_dir(robot)), torques_variant(torques).name)

@@ -6,7 +6,11 @@ call; it is what the optimizer uses.  Both compile once per robot, duration and 
 and stop early, chunk by chunk, once every walk in the batch has ended.
 
 Metric names (also the JSON keys): distance [m], time_walked [s], average_speed [m/s],
-cost_of_transport [J/(m kg)], fitness, stage, steps, fell.
+cost_of_transport [J/(m kg)] (the muscles' metabolic energy after initiation, MODEL §11:
+no trunk actuator, no passive torque, no electrical energy), electrical_cost_of_transport
+[J/(m kg)] (what every actuator, trunk included, drew from its supply after initiation:
+copper losses plus mechanical power, joint_log.py), fitness, stage, steps, fell, and per
+joint (`joints`) what it went through (joint_log.py).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxwalk.model import fitness as fitness_mod
+from jaxwalk.model import joint_log
 from jaxwalk.sim import walker
 from jaxwalk.model.contact import Ground, flat_ground
 from jaxwalk.assembly.params import as_reflex_params
@@ -26,8 +31,11 @@ from jaxwalk.sim.robot import Robot, load_robot
 
 CHUNK = 500          # steps per early-stop check
 RECORD_EVERY = 10    # steps between trajectory samples
-METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
-           "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "swing_knee_flexion")
+METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport",
+           "electrical_cost_of_transport", "fitness", "stage", "steps", "fell", "time_on_stop",
+           "peak_stop_torque", "swing_knee_flexion")
+COT_COUNTS = "muscles' metabolic energy after initiation"
+ECOT_COUNTS = "every actuator's copper losses + mechanical power after initiation"
 _MIN_WALK = 0.1      # [m] walked after initiation below which no cost of transport exists
 
 
@@ -43,8 +51,15 @@ class Metrics(NamedTuple):
   walked_after_init: jax.Array
   diverged: jax.Array
   stop_share: jax.Array        # (..., A) share of the walking time each joint spent on a stop
-  stop_peak: jax.Array         # (..., A) largest passive limit torque while walking [Nm]
+  stop_peak: jax.Array         # (..., A) largest hardware-stop torque while walking [Nm]
   swing_knee_flexion: jax.Array  # mean over swings of the largest knee flexion [rad]
+  electrical_cot: jax.Array    # [J/(m kg)]
+  soft_share: jax.Array        # (..., A) on the soft limit
+  saturation_share: jax.Array  # (..., A) at the supply voltage
+  torque_limit_share: jax.Array  # (..., A) reference at the torque limit
+  soft_peak: jax.Array         # (..., A) [Nm]
+  speed_peak: jax.Array        # (..., A) [rad/s]
+  off_actuator_share: jax.Array  # (..., A) share of the torque impulse not from the actuator
 
 
 def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, has_target) -> Metrics:
@@ -63,11 +78,16 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
   flexion = s.swing_flex_sum / jnp.maximum(s.swing_count, 1).astype(jnp.float32)
   fit = jnp.where(stage >= 2, fit * fitness_mod.knee_factor(flexion, fp), fit)
   walking_steps = jnp.maximum(s.steps_alive - robot.steps(robot.init.duration), 1)
+  share = lambda n: n / walking_steps[..., None].astype(jnp.float32)
+  j = s.joints
   return Metrics(distance=distance, time_walked=time_walked, average_speed=speed,
                  cost_of_transport=cot, fitness=fit, stage=stage, steps=s.steps_alive,
                  fell=fell, walked_after_init=walked, diverged=s.diverged,
-                 stop_share=s.stop_steps / walking_steps[..., None].astype(jnp.float32),
-                 stop_peak=s.stop_peak, swing_knee_flexion=flexion)
+                 stop_share=share(j.stop_steps), stop_peak=j.stop_peak, swing_knee_flexion=flexion,
+                 electrical_cot=j.electrical_energy / (robot.mass * jnp.maximum(walked, _MIN_WALK)),
+                 soft_share=share(j.soft_steps), saturation_share=share(j.sat_steps),
+                 torque_limit_share=share(j.limit_steps), soft_peak=j.soft_peak,
+                 speed_peak=j.speed_peak, off_actuator_share=joint_log.off_actuator_share(j))
 
 
 def _initial_states(robot: Robot, params, push):
@@ -207,30 +227,58 @@ def metrics_dict(m: Metrics, index: int | None = None, robot: Robot | None = Non
   """Plain Python metrics of walk `index` (None for unbatched arrays).
 
   time_on_stop is the largest share of the walking time (after initiation) any joint spent
-  beyond its hardware range, peak_stop_torque the largest passive limit torque; with the
-  robot given, `stops` names them per joint.
+  beyond its hardware range, peak_stop_torque the largest hardware-stop torque; with the
+  robot given, `stops` names them per joint and `joints` holds every joint's log
+  (joint_dict), and `torques` names the variant.
   """
   pick = (lambda a: np.asarray(a)) if index is None else (lambda a: np.asarray(a)[index])
   walked = float(pick(m.walked_after_init))
   cot = float(pick(m.cost_of_transport))
+  ecot = float(pick(m.electrical_cot))
   share, peak = pick(m.stop_share), pick(m.stop_peak)
   extra = {"time_on_stop": float(np.max(share)), "peak_stop_torque": float(np.max(peak)),
            "swing_knee_flexion": float(pick(m.swing_knee_flexion))}
   if robot is not None:
     extra["stops"] = {j: {"share": round(float(a), 4), "peak_torque": round(float(b), 3)}
                       for j, a, b in zip(robot.actuators, share, peak)}
+    extra["joints"] = joint_dict(m, robot, pick)
+    extra["torques"] = robot.torques.name
   return {
       "distance": float(pick(m.distance)),
       "time_walked": float(pick(m.time_walked)),
       "average_speed": float(pick(m.average_speed)),
       # Undefined when the robot hardly moved after initiation.
       "cost_of_transport": cot if walked >= _MIN_WALK else None,
+      "electrical_cost_of_transport": ecot if walked >= _MIN_WALK else None,
       "fitness": float(pick(m.fitness)),
       "stage": int(pick(m.stage)),
       "steps": int(pick(m.steps)),
       "fell": bool(pick(m.fell)),
       **extra,
   }
+
+
+def joint_dict(m: Metrics, robot: Robot, pick=np.asarray) -> dict:
+  """Per actuated joint: shares of the walking time on its soft limit, on its hardware
+  stop, at voltage saturation and at its torque limit; peak stop and soft-limit torques
+  against its rating (torque_limit); peak speed against its speed limit (the motor's
+  no-load speed at the supply voltage, None for an ideal source); the share of its torque
+  impulse that did not come from its actuator."""
+  fields = dict(soft_share=m.soft_share, stop_share=m.stop_share,
+                saturation_share=m.saturation_share, torque_limit_share=m.torque_limit_share,
+                peak_stop_torque=m.stop_peak, peak_soft_torque=m.soft_peak,
+                peak_speed=m.speed_peak, off_actuator_share=m.off_actuator_share)
+  vals = {k: pick(v) for k, v in fields.items()}
+  out = {}
+  for i, name in enumerate(robot.actuators):
+    row = {k: round(float(v[i]), 4) for k, v in vals.items()}
+    lim, vmax = float(robot.torque_limit[i]), float(robot.speed_limit[i])
+    row["torque_limit"] = round(lim, 3)
+    row["peak_stop_over_rating"] = round(row["peak_stop_torque"] / lim, 4)
+    row["speed_limit"] = round(vmax, 3) if np.isfinite(vmax) else None
+    row["peak_speed_over_limit"] = round(row["peak_speed"] / vmax, 4) if np.isfinite(vmax) else None
+    out[name] = row
+  return out
 
 
 def trajectory_dict(robot: Robot, infos: walker.StepInfo, index: int = 0) -> dict:
@@ -243,6 +291,7 @@ def trajectory_dict(robot: Robot, infos: walker.StepInfo, index: int = 0) -> dic
       "joint_names": names,
       "qpos": qpos, "qvel": qvel,
       "actuators": list(robot.actuators), "limit_torque": take(infos.limit_torque),
+      "soft_torque": take(infos.soft_torque), "electrical_power": take(infos.electrical_power),
       "torque": take(infos.torque), "torque_ref": take(infos.torque_ref),
       "foot_force": take(infos.foot_force),     # (T, 2 feet, (Fx, Fz))
       "muscles": list(robot.muscle_names),

@@ -8,8 +8,9 @@ One step, in order (PROTOTYPE-NOTES.md: the contact must see this step's kinemat
     (upper_body.py); muscles advance (muscle.py)
  5. torque references: muscle torques on the legs (faded in after initiation.py's
     impedance phase), trunk PD, arm muscle torques
- 6. SEA low-level control (actuator.py) gives the joint torques, plus soft joint limits
- 7. physics.integrate, metabolic energy (energy.py), falling (fall.py)
+ 6. SEA low-level control (actuator.py) gives the joint torques, plus the hardware stops
+ 7. physics.integrate, metabolic energy (energy.py), falling (fall.py), the joint log
+    (joint_log.py)
 A fallen particle's state is frozen, so it stays finite and its metrics stay put.
 
 The step counter k is an argument, not part of the state: every walk of a batch takes the
@@ -33,6 +34,7 @@ from jaxwalk.model import fall
 from jaxwalk.model import gait_state
 from jaxwalk.model import geometry
 from jaxwalk.model import initiation
+from jaxwalk.model import joint_log
 from jaxwalk.model import muscle
 from jaxwalk.sim import physics
 from jaxwalk.model import reflex
@@ -74,8 +76,7 @@ class WalkerState(NamedTuple):
   x_start: jax.Array       # COM x at t = 0 (absolute) [m]
   x_init_end: jax.Array    # COM x at the end of initiation [m]
   x_last: jax.Array        # COM x at the last alive step [m]
-  stop_steps: jax.Array    # (A,) int32 walking steps each joint spent beyond its range
-  stop_peak: jax.Array     # (A,) largest passive limit torque while walking [Nm]
+  joints: joint_log.JointLog  # what every joint went through while walking
   swing_flex: jax.Array    # (2,) largest knee flexion of each leg's current swing [rad]
   swing_flex_sum: jax.Array  # sum over finished swings (after initiation) of their largest flexion
   swing_count: jax.Array   # int32 swings finished after initiation
@@ -88,7 +89,9 @@ class StepInfo(NamedTuple):
   qvel: jax.Array
   torque: jax.Array         # (A,) joint torques delivered by the actuators [Nm]
   torque_ref: jax.Array     # (A,) references sent to the low-level controllers
-  limit_torque: jax.Array   # (A,) passive joint-limit torques [Nm]
+  limit_torque: jax.Array   # (A,) hardware-stop torques [Nm]
+  soft_torque: jax.Array    # (A,) soft-limit torques (0 on joints without one) [Nm]
+  electrical_power: jax.Array  # [W] drawn by all actuators (joint_log.py)
   foot_force: jax.Array     # (2, 2) per foot (Fx, Fz) [N]
   stim: jax.Array           # (M,)
   act: jax.Array            # (M,)
@@ -122,7 +125,7 @@ def init(robot, params, qvel0=None) -> WalkerState:
       delay=delay.init(sample, robot.delay_length), x_shift=jnp.int32(0),
       alive=jnp.bool_(True), fell=jnp.bool_(False), diverged=jnp.bool_(False),
       steps_alive=jnp.int32(0), energy=jnp.float32(0.0), x_start=x0, x_init_end=x0, x_last=x0,
-      stop_steps=jnp.zeros((n_act,), jnp.int32), stop_peak=jnp.zeros((n_act,), jnp.float32),
+      joints=joint_log.init(n_act),
       swing_flex=jnp.zeros((2,), jnp.float32), swing_flex_sum=jnp.float32(0.0),
       swing_count=jnp.int32(0))
 
@@ -150,35 +153,45 @@ def _overshoot(q, ranges):
   return jnp.maximum(q - ranges[:, 1], 0.0) + jnp.minimum(q - ranges[:, 0], 0.0)
 
 
-def _spring_limit(q, qd, ranges, stiffness, damping):
-  """tau = -k (q - q_lim) - d qdot beyond a range, 0 inside (MODEL §4)."""
+def _spring_limit(q, qd, ranges, stiffness, damping, push_only: bool = False):
+  """tau = -k (q - q_lim) - d qdot beyond a range, 0 inside (MODEL §4).
+
+  push_only: a stop pushes, it never pulls: tau is clipped to the side that drives the
+  joint back into its range (a damper would otherwise pull a joint that leaves the stop).
+  """
   over = _overshoot(q, ranges)
-  return jnp.where(over != 0.0, -stiffness * over - damping * qd, 0.0)
+  tau = -stiffness * over - damping * qd
+  if push_only:
+    tau = jnp.where(over > 0.0, jnp.minimum(tau, 0.0), jnp.maximum(tau, 0.0))
+  return jnp.where(over != 0.0, tau, 0.0)
 
 
 def _actuate(robot, sea_state, torque_ref, q_act, qd_act):
   """Each joint's delivered torque from its reference, through its own actuator kind.
 
-  Returns (next SEA state, (A,) joint torques).  The kinds are split by static index sets
-  and the torques put back in actuator order.
+  Returns (next SEA state, actuator.MotorOut of (A,) arrays).  The kinds are split by
+  static index sets and put back in actuator order; an ideal torque source delivers its
+  reference at the joint's speed and never saturates.
   """
   parts, order = [], []
   if robot.sea_index.size:
     i = robot.sea_index
-    sea_state, t_sea = actuator.sea_step(sea_state, torque_ref[i], q_act[i], qd_act[i], robot.sea,
-                                         robot.dt)
-    parts.append(t_sea)
+    sea_state, out = actuator.sea_advance(sea_state, torque_ref[i], q_act[i], qd_act[i], robot.sea,
+                                          robot.dt)
+    parts.append(out)
     order += list(i)
   if robot.dc_index.size:
     i = robot.dc_index
-    parts.append(actuator.dc_step(torque_ref[i], qd_act[i], robot.dc))
+    parts.append(actuator.dc_out(torque_ref[i], qd_act[i], robot.dc))
     order += list(i)
   if robot.torque_index.size:
-    parts.append(torque_ref[robot.torque_index])
-    order += list(robot.torque_index)
-  if order == list(range(len(order))):
-    return sea_state, jnp.concatenate(parts)
-  return sea_state, jnp.concatenate(parts)[np.argsort(order)]
+    i = robot.torque_index
+    parts.append(actuator.MotorOut(torque=torque_ref[i], motor_torque=torque_ref[i],
+                                   motor_speed=qd_act[i], saturated=jnp.zeros(i.shape, bool)))
+    order += list(i)
+  perm = None if order == list(range(len(order))) else np.argsort(order)
+  cat = lambda *a: jnp.concatenate(a) if perm is None else jnp.concatenate(a)[perm]
+  return sea_state, jax.tree_util.tree_map(cat, *parts)
 
 
 def _split_leg(sample):
@@ -255,13 +268,12 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
                           robot.reflex.s_min, robot.reflex.s_max)
 
   # Torque references in the robot's actuator order: legs, trunk, arms.  The musculoskeletal
-  # model's soft limits (MODEL §4) act on the joint like the ligaments they stand for, or join
-  # the muscle torques on their way through the actuator (human.toml [soft_limits] on_joint).
+  # model's soft limits (MODEL §4) join the references, so the actuator delivers them within
+  # its ratings like any command; the torques variant "soft_on_joint"/"legacy" puts them on
+  # the joint instead, like the ligaments they stand for (config.Torques).
   q_mus, qd_mus = q[robot.muscle_dof], s.qvel[robot.muscle_dof]
   t_soft = _spring_limit(q_mus, qd_mus, robot.soft_limits, robot.soft_stiffness, robot.soft_damping)
   tau_muscle = geometry.joint_torques(robot.geometry, lever, out.force)   # muscle-joint order
-  if not robot.soft_on_joint:
-    tau_muscle = tau_muscle + t_soft
   legs_muscle = tau_muscle[:6].reshape(2, 3)
   w = initiation.reflex_weight(t, robot.init)
   legs = w * legs_muscle + (1.0 - w) * legs_init
@@ -270,19 +282,28 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
     refs.append(upper_body.trunk_torque(q[robot.dof["trunk"]], s.qvel[robot.dof["trunk"]],
                                         ub.trunk_ref, ub.trunk_kp, ub.trunk_kd)[None])
   refs.append(tau_muscle[6:])
+  demand = jnp.concatenate(refs)
+  n_act = demand.shape[0]
+  soft_act = jnp.zeros((n_act,), jnp.float32).at[robot.muscle_act].set(t_soft)
+  if not robot.soft_on_joint:
+    demand = demand + soft_act
   # The joint's torque limit saturates the command (the hardware's, or the scaled default).
-  torque_ref = jnp.clip(jnp.concatenate(refs), -robot.torque_limit, robot.torque_limit)
+  torque_ref = jnp.clip(demand, -robot.torque_limit, robot.torque_limit)
 
   # Actuators (SEA, DC motor or ideal, per joint) and passive limits.
   q_act, qd_act = q[robot.act_dof], s.qvel[robot.act_dof]
-  sea, t_load = _actuate(robot, s.sea, torque_ref, q_act, qd_act)
+  sea, motor = _actuate(robot, s.sea, torque_ref, q_act, qd_act)
+  t_load = motor.torque
   # The robot's mechanical stops, beyond the hardware's ranges, act on the joint directly.
   over = _overshoot(q_act, robot.limits)
-  t_limit = _spring_limit(q_act, qd_act, robot.limits, robot.limit_stiffness, robot.limit_damping)
+  t_limit = _spring_limit(q_act, qd_act, robot.limits, robot.limit_stiffness, robot.limit_damping,
+                          robot.push_only_stops)
   # Joint torques in dof order: the unactuated root dofs get none.
   t_act = t_load + t_limit
+  t_passive = t_limit
   if robot.soft_on_joint:
     t_act = t_act.at[robot.muscle_act].add(t_soft)
+    t_passive = t_limit + soft_act
   qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
   qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
 
@@ -296,6 +317,16 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   diverged = fall.has_diverged(qpos, qvel, robot.fall)
   alive = s.alive & ~fallen & ~diverged
   walking = t >= robot.init.duration
+  # Electrical power per actuator, V I = R I^2 + T_m w_m (copper_coef = 1/(k^2/R), 0 for an
+  # ideal source); a drive does not feed braking energy back (joint_log.py).
+  p_elec = jnp.sum(jnp.maximum(robot.copper_coef * motor.motor_torque ** 2
+                               + motor.motor_torque * motor.motor_speed, 0.0))
+  soft_over = jnp.zeros((n_act,), bool).at[robot.muscle_act].set(
+      _overshoot(q_mus, robot.soft_limits) != 0.0)
+  jstep = joint_log.JointStep(
+      on_soft=soft_over, on_stop=over != 0.0, saturated=motor.saturated,
+      at_limit=jnp.abs(demand) >= robot.torque_limit, soft_torque=soft_act, stop_torque=t_limit,
+      passive_torque=t_passive, actuator_torque=t_load, speed=qd_act, power=p_elec)
   new_alive = alive & (k + 1 < n_steps)
 
   # Swing-knee flexion (a fitness option, fitness.py): the largest knee flexion of every
@@ -320,8 +351,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
       x_start=s.x_start,
       x_init_end=jnp.where(k == robot.steps(robot.init.duration), com_x, s.x_init_end),
       x_last=jnp.where(alive, com_x, s.x_last),
-      stop_steps=s.stop_steps + (alive & walking & (over != 0.0)).astype(jnp.int32),
-      stop_peak=jnp.where(alive & walking, jnp.maximum(s.stop_peak, jnp.abs(t_limit)), s.stop_peak),
+      joints=joint_log.update(s.joints, jstep, alive & walking, dt),
       swing_flex=jnp.where(landed, 0.0, peak),
       swing_flex_sum=s.swing_flex_sum + jnp.sum(jnp.where(counted, peak, 0.0)),
       swing_count=s.swing_count + jnp.sum(counted.astype(jnp.int32)))
@@ -334,6 +364,6 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
 
   info = StepInfo(
       time=t, qpos=s.qpos.at[0].add(shift), qvel=s.qvel, torque=t_load, torque_ref=torque_ref,
-      limit_torque=t_limit, foot_force=obs.wrench[:, :2], stim=stim, act=s.muscle.act, muscle_force=out.force,
+      limit_torque=t_limit, soft_torque=soft_act, electrical_power=p_elec, foot_force=obs.wrench[:, :2], stim=stim, act=s.muscle.act, muscle_force=out.force,
       metabolic_power=power, muscle_power=muscle_power, stance=gait.stance, com=obs.com.at[0].add(shift))
   return new, info
