@@ -115,7 +115,12 @@ def test_cli_rollout_json():
   out = json.loads(result.output.strip().splitlines()[-1])
   assert set(out) == {"distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
                       "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "stops",
-                      "swing_knee_flexion"}
+                      "swing_knee_flexion", "electrical_cost_of_transport", "joints", "torques"}
+  assert out["torques"] == "honest"
+  assert set(out["joints"]["knee_L"]) == {
+      "soft_share", "stop_share", "saturation_share", "torque_limit_share", "peak_stop_torque",
+      "peak_soft_torque", "peak_speed", "off_actuator_share", "torque_limit",
+      "peak_stop_over_rating", "speed_limit", "peak_speed_over_limit"}
 
 
 # Every numeric option of every command, tried as a new user would: one line, exit code 2,

@@ -323,9 +323,14 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
                                + motor.motor_torque * motor.motor_speed, 0.0))
   soft_over = jnp.zeros((n_act,), bool).at[robot.muscle_act].set(
       _overshoot(q_mus, robot.soft_limits) != 0.0)
+  # The legacy variant does not count its steps at the torque limit: one more read of the
+  # reference changes how XLA fuses the step, and its float32 rounding, so its walks would
+  # no longer replay bit for bit.
+  at_limit = (jnp.zeros((n_act,), bool) if robot.torques.name == "legacy"
+              else jnp.abs(torque_ref) >= robot.torque_limit)
   jstep = joint_log.JointStep(
       on_soft=soft_over, on_stop=over != 0.0, saturated=motor.saturated,
-      at_limit=jnp.abs(demand) >= robot.torque_limit, soft_torque=soft_act, stop_torque=t_limit,
+      at_limit=at_limit, soft_torque=soft_act, stop_torque=t_limit,
       passive_torque=t_passive, actuator_torque=t_load, speed=qd_act, power=p_elec)
   new_alive = alive & (k + 1 < n_steps)
 
