@@ -36,5 +36,9 @@ def test_table_rows_and_cli(coman):
   assert rows[1]["condition"] == f"flat {DURATION + 0.5:g} s"
   text = ev.table(rows)
   assert text.count("\n| ") == len(rows) and f"of {len(rows)} walks survived" in text
+  assert "electrical CoT" in text and "metabolic" in text
+  joints = ev.joint_table(rows[0])
+  assert all(f"| {j} |" in joints for j in coman.actuators) and "off actuator" in joints
+  assert set(rows[0]["joints"]) == set(coman.actuators)
   result = CliRunner().invoke(cli.app, ["evaluate", "gh10", "--pushes", "-1"])
   assert result.exit_code == 2 and "--pushes" in result.output

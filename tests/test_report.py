@@ -57,5 +57,9 @@ def test_report_of_a_walk_that_falls(coman, tmp_path):
   assert data["metrics"]["time_walked"] <= DURATION
   text = page.read_text()
   assert "Only 0 of 10 gait cycles" in text and "walk.mp4" not in text
+  # Every actuated joint's log and both costs of transport, each saying what it counts.
+  assert set(data["joints"]) == set(coman.actuators) and data["torques"] == "honest"
+  assert "Joints and actuators" in text and "electrical cost of transport" in text
+  assert "metabolic" in data["energy"]["cost_of_transport_counts"]
   for link in _links(page):
     assert (tmp_path / link).is_file(), link

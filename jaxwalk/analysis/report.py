@@ -17,6 +17,7 @@ import pathlib
 import numpy as np
 
 from jaxwalk.analysis import gait as A
+from jaxwalk.model.joint_log import COT_COUNTS, ECOT_COUNTS
 
 VIDEO_SECONDS = 20.0
 EVENT_LABELS = {"heel_strike": "heel strike", "foot_flat": "foot flat",
@@ -313,7 +314,12 @@ def report_data(robot, params, metrics: dict, res: dict, *, duration: float, tit
       "human_scale": dict(s["human_scale"], average_speed=speed / scale.speed if speed is not None else None),
       "event_percent": s["event_percent"], "human_event_percent": A.HUMAN_EVENTS,
       "match": {kind: {j: res["match"][(kind, j)] for j in A.JOINTS} for kind in ("angle", "torque", "power")},
+      "torques": metrics.get("torques"),
+      "joints": metrics.get("joints"),
       "energy": {"cost_of_transport": metrics.get("cost_of_transport"),
+                 "cost_of_transport_counts": COT_COUNTS,
+                 "electrical_cost_of_transport": metrics.get("electrical_cost_of_transport"),
+                 "electrical_cost_of_transport_counts": ECOT_COUNTS,
                  "metabolic_rate_w": s["metabolic_rate"],
                  "metabolic_per_kg": s["metabolic_per_kg"],
                  "metabolic_per_kg_m": s["metabolic_per_kg_m"]},
@@ -347,6 +353,11 @@ def summary_lines(data: dict) -> list[str]:
     if m["rmse"] is not None:
       r = "-" if m["correlation"] is None else f"{m['correlation']:.2f}"
       lines.append(f"{j} angle vs human: correlation {r}, RMSE {m['rmse']:.1f} deg")
+  e = data["energy"]
+  if e.get("cost_of_transport") is not None:
+    ecot = e.get("electrical_cost_of_transport")
+    lines.append(f"CoT {e['cost_of_transport']:.2f} J/(m kg) ({COT_COUNTS}); electrical CoT "
+                 + (f"{ecot:.2f}" if ecot is not None else "-") + f" J/(m kg) ({ECOT_COUNTS})")
   return lines
 
 
@@ -422,8 +433,10 @@ def _key_numbers(data: dict) -> str:
       ("stride length / period [m/s]", _fmt(s["stride_speed"]), _fmt(hs["stride_speed"]), "&ndash;"),
       ("COM travel per stride [m]", _pm(s["stride_com_travel"]), "&ndash;", "&ndash;"),
       # Energy over distance and mass scales as l m / (l m): the same on both scales.
-      ("cost of transport [J/(m kg)]", _fmt(data["energy"]["cost_of_transport"]),
+      (f"cost of transport [J/(m kg)]: {COT_COUNTS}", _fmt(data["energy"]["cost_of_transport"]),
        _fmt(data["energy"]["cost_of_transport"]), "&ndash;"),
+      (f"electrical cost of transport [J/(m kg)]: {ECOT_COUNTS}",
+       _fmt(data["energy"].get("electrical_cost_of_transport")), "&ndash;", "&ndash;"),
       ("metabolic rate [W/kg]", _fmt(data["energy"]["metabolic_per_kg"]), _fmt(hs["metabolic_per_kg"]),
        "&ndash;"),
       ("metabolic rate / leg length [W/(kg m)]", _fmt(data["energy"]["metabolic_per_kg_m"]),
@@ -431,6 +444,20 @@ def _key_numbers(data: dict) -> str:
       ("fitness (stage)", f"{_fmt(m['fitness'])} ({m['stage']})", "&ndash;", "&ndash;"),
   ]
   return _table(["", "robot", "human scale", "human (Bovi 2011)"], rows)
+
+
+def _joint_table(data: dict) -> str:
+  """Per actuated joint what it went through while walking (rollout.joint_dict)."""
+  joints = data.get("joints") or {}
+  pct = lambda v: "&ndash;" if v is None else f"{100 * v:.1f} %"
+  rows = [(name, pct(j["soft_share"]), pct(j["stop_share"]),
+           f"{_fmt(j['peak_stop_torque'])} / {_fmt(j['torque_limit'])}", _fmt(j["peak_soft_torque"]),
+           pct(j["saturation_share"]), pct(j["torque_limit_share"]),
+           f"{_fmt(j['peak_speed'])} / {_fmt(j['speed_limit'])}", pct(j["off_actuator_share"]))
+          for name, j in joints.items()]
+  return _table(["joint", "on soft limit", "on hardware stop", "peak stop / rating [Nm]",
+                 "peak soft limit [Nm]", "at supply voltage", "at torque limit",
+                 "peak speed / no-load speed [rad/s]", "torque impulse not from the actuator"], rows)
 
 
 def _event_table(data: dict) -> str:
@@ -462,6 +489,10 @@ def report_html(data: dict, figs: dict, pics: dict, *, compare_link: str | None 
            "ratios.speed, length / ratios.length, period / ratios.time (thesis Table 5.2, MODEL.md "
            "&sect;12), metabolic power / (ratios.torque ratios.rate) per 80 kg; the human model has "
            "a 1 m leg and 80 kg.  Bovi's adults: 1.71 m tall, 68.5 kg.</p>")
+  if data.get("joints"):
+    b.append("<h2>Joints and actuators</h2><p class='note'>Shares of the walking time after "
+             f"initiation; torques variant {html.escape(str(data.get('torques')))} "
+             "(docs/MODELLING.md \"Torques\").</p>" + _joint_table(data))
   b.append("<h2>1. Gait events and strides</h2>" + _img(figs["timeline"], "Vertical foot forces and "
            "the detected events of the first analysed strides (thesis Fig. 4.1).") + _event_table(data)
            + _img(figs["strides"], "Stride length (right heel to right heel) and period per analysed stride."))

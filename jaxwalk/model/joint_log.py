@@ -24,6 +24,11 @@ import jax
 import jax.numpy as jnp
 
 
+# What each cost of transport counts (the lines that print them say so).
+COT_COUNTS = "muscles' metabolic energy after initiation"
+ECOT_COUNTS = "every actuator's copper losses + mechanical power after initiation"
+
+
 class JointLog(NamedTuple):
   soft_steps: jax.Array
   stop_steps: jax.Array

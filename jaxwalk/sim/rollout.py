@@ -34,8 +34,7 @@ RECORD_EVERY = 10    # steps between trajectory samples
 METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport",
            "electrical_cost_of_transport", "fitness", "stage", "steps", "fell", "time_on_stop",
            "peak_stop_torque", "swing_knee_flexion")
-COT_COUNTS = "muscles' metabolic energy after initiation"
-ECOT_COUNTS = "every actuator's copper losses + mechanical power after initiation"
+COT_COUNTS, ECOT_COUNTS = joint_log.COT_COUNTS, joint_log.ECOT_COUNTS
 _MIN_WALK = 0.1      # [m] walked after initiation below which no cost of transport exists
 
 
