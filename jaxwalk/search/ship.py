@@ -46,7 +46,7 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
   from jaxwalk.sim.robot import load_robot
   run_dir, out = pathlib.Path(run_dir), pathlib.Path(out)
   entry = run_entry(run_dir, index)
-  robot = load_robot(entry["robot"])
+  robot = load_robot(entry["robot"], torques=entry.get("torques"))
   x = [entry["params"][n] for n in robot.space.names]
   replay = R.rollout(robot, x, target_speed=entry["target_speed"], duration=entry["duration"])
   stored = entry["metrics"]
