@@ -66,7 +66,8 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
                          generations=pick(generations, "generations"), duration=duration,
                          sigma=pick(sigma, "sigma"), init=init, init_params=init_vector(init, robot),
                          reevaluations=pick(reevaluations, "reevaluations"),
-                         obstacles=not flat, perturb=not no_pushes, trials=pick(trials, "trials"))
+                         obstacles=not flat, perturb=not no_pushes, trials=pick(trials, "trials"),
+                         torques=robot.torques.name)
 
 
 def open_run(folder, cfg: OptimizerConfig, *, command: str | None = None,

@@ -64,6 +64,7 @@ class OptimizerConfig:
   trials: int = DEFAULTS["trials"]  # walks per particle, each with its own push; the particle's
                                 # fitness is their mean, so a gait that survives only a lucky
                                 # push does not lead the search
+  torques: str = "honest"       # the torque variant (config.TORQUES) the walks are simulated in
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
@@ -109,6 +110,9 @@ class Optimizer:
       raise ValueError(f"trials {cfg.trials}: at least one walk per particle")
     if not cfg.runs:
       raise ValueError("at least one run is needed")
+    if robot.torques.name != cfg.torques:
+      raise ValueError(f"the run walks in torques variant {cfg.torques!r}, the robot was loaded "
+                       f"in {robot.torques.name!r}")
     self.robot, self.cfg = robot, cfg
     self.ground = flat_ground() if ground is None else ground
     self.es = CMA_ES(population_size=cfg.popsize, solution=jnp.zeros(len(robot.space.names)))

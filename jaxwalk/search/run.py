@@ -105,7 +105,9 @@ def config_to_json(cfg: OptimizerConfig) -> dict:
 
 
 # Fields added to OptimizerConfig after runs were made, with the value those runs had.
-LEGACY_DEFAULTS = {"perturb": False, "obstacles": False, "trials": 1}
+LEGACY_DEFAULTS = {"perturb": False, "obstacles": False, "trials": 1,
+                   # runs before the torque variants (2026-12-17) walked in today's "legacy"
+                   "torques": "legacy"}
 
 
 def config_from_json(d: dict) -> OptimizerConfig:
@@ -169,7 +171,7 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
     raise ConfigError(f"{run_dir}: not a readable run folder ({e})") from None
   if not has_checkpoint(run_dir) and finished_generation(run_dir) is not None:
     return finished_best(run_dir)
-  robot = load_robot(cfg.robot)
+  robot = load_robot(cfg.robot, torques=cfg.torques)
   opt = Optimizer.shared(robot, cfg)
   ckpt = Checkpoints(run_dir / "checkpoints")
   try:
@@ -246,7 +248,7 @@ class Run:
                           "or choose another --out")
       self.cfg = cfg
       self.commands = []
-    self.robot = load_robot(self.cfg.robot)
+    self.robot = load_robot(self.cfg.robot, torques=self.cfg.torques)
     try:
       self.opt = Optimizer.shared(self.robot, self.cfg, devices=devices)
     except ValueError as e:
