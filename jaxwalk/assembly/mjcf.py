@@ -77,6 +77,11 @@ def lump(parts: list[Segment]) -> Segment:
   return Segment(mass, com, inertia)
 
 
+def _far_end(seg: dict) -> np.ndarray:
+  """Where a segment without a distal joint is drawn to: twice its COM from its origin."""
+  return 2.0 * np.asarray(seg["com_m"], float)
+
+
 def _vec(v):
   return " ".join(f"{x:.6g}" for x in v)
 
@@ -88,8 +93,27 @@ def _inertial(s: Segment):
 
 
 def _capsule(name, start, end, radius, rgba):
+  """A capsule from `start` to `end`; a sphere where they (nearly) coincide, since MuJoCo
+  refuses a capsule of zero length (a zero-length segment of an imported robot)."""
+  start, end = np.asarray(start, float), np.asarray(end, float)
+  if np.linalg.norm(end - start) < 1e-6:
+    return f'<geom name="{name}" type="sphere" pos="{_vec(start)}" size="{radius:.4g}" rgba="{rgba}"/>'
   return (f'<geom name="{name}" type="capsule" fromto="{_vec(start)} {_vec(end)}" '
           f'size="{radius:.4g}" rgba="{rgba}"/>')
+
+
+def _upper_body(indent, shoulders, com, leg_length, r_leg, rgba) -> list:
+  """The trunk's shapes from its origin (hip midpoint or waist joint): a spine up to the
+  shoulders' midpoint and a bar between the shoulders; without arms, up to twice its COM."""
+  if shoulders:
+    top = 0.5 * (shoulders["L"] + shoulders["R"]) if len(shoulders) == 2 else \
+        next(iter(shoulders.values()))
+  else:
+    top = np.array([0.0, 0.0, max(2.0 * float(com[2]), 0.1 * leg_length)])
+  out = [f'{indent}{_capsule("trunk", [0, 0, 0], top, 2 * r_leg, rgba)}']
+  if len(shoulders) == 2:
+    out.append(f'{indent}{_capsule("shoulders", shoulders["R"], shoulders["L"], 1.2 * r_leg, rgba)}')
+  return out
 
 
 def _range(figures: dict, joint: str, side: str = "L"):
@@ -122,19 +146,31 @@ def model_segments(figures: dict, spec: ModelSpec):
   else:
     pelvis, waist, upper = None, np.zeros(3), B["trunk_without_arms"]
   body = Segment.of(upper)
-  shoulders = {s: np.asarray(upper[f"shoulder_joint_{s}"]["position_m"], float) for s in "LR"}
+  # A robot without arms has them in the trunk already (no shoulder joints in the figures);
+  # an arm without an elbow is one segment, one without a wrist ends at twice its COM.
+  shoulders = {s: np.asarray(upper[f"shoulder_joint_{s}"]["position_m"], float)
+               for s in "LR" if f"shoulder_joint_{s}" in upper}
   arms = {}
-  for s in "LR":
-    ua, fa = B[f"upper_arm_{s}"], B[f"forearm_hand_{s}"]
+  for s in shoulders:
+    ua, fa = B[f"upper_arm_{s}"], B.get(f"forearm_hand_{s}")
+    if fa is None:
+      arms[s] = (Segment.of(ua), None, _far_end(ua), None)
+      continue
     elbow = np.asarray(ua["distal_joint"]["position_m"], float)
-    wrist = np.asarray(fa["wrist_joint"]["position_m"], float)
+    wrist = np.asarray(fa["wrist_joint"]["position_m"], float) if "wrist_joint" in fa \
+        else _far_end(fa)
     arms[s] = (Segment.of(ua), Segment.of(fa), elbow, wrist)
+  complete = len(arms) == 2 and all(a[1] is not None for a in arms.values())
+  if spec.arms and not complete:
+    raise ValueError(f"{spec.name}: the figures have no two arms of shoulder and elbow; "
+                     "set arms = false")
   if not spec.arms:   # arms hang at the nominal pose, part of the body they hang from
     parts = [body]
-    for s in "LR":
-      ua, fa, elbow, _ = arms[s]
-      parts += [ua.shifted(shoulders[s]), fa.shifted(shoulders[s] + elbow)]
-    body = lump(parts)
+    for s, (ua, fa, elbow, _) in arms.items():
+      parts.append(ua.shifted(shoulders[s]))
+      if fa is not None:
+        parts.append(fa.shifted(shoulders[s] + elbow))
+    body = lump([p for p in parts if p.mass > 0])
   if spec.trunk_joint:
     return pelvis, (body, waist), shoulders, (arms if spec.arms else None)
   root = body if pelvis is None else lump([pelvis, body.shifted(waist)])
@@ -180,25 +216,32 @@ def build(figures: dict, spec: ModelSpec, source: str = "") -> str:
       '      <joint name="root_z" type="slide" axis="0 0 1"/>',
       '      <joint name="root_pitch" type="hinge" axis="0 1 0"/>',
       f'      {_inertial(root)}',
-      f'      {_capsule("pelvis", [0, -3 * r_leg, 0], [0, 3 * r_leg, 0], 1.2 * r_leg, ".4 .45 .6 1")}',
   ]
+  # Visual geometry only (density 0, contacts off): each segment is drawn from its proximal
+  # joint to its distal joints, so that every body's shapes meet its parent's at the joint.
+  B = figures["segments_model_B_nominal_pose"]
+  hips = figures["hip"]["hip_pitch_joint_in_root_frame_m"]
+  mid = 0.5 * (np.asarray(hips["L"], float) + np.asarray(hips["R"], float))
+  hip_at = {s: np.asarray(hips[s], float) - mid for s in "LR"}
+  grey = ".4 .45 .6 1"
+  lines.append(f'      {_capsule("pelvis", hip_at["R"], hip_at["L"], 1.2 * r_leg, grey)}')
   indent = "      "
-  arm_parent_lines = []
   if torso is not None:
     seg, waist = torso
-    top = max(shoulders["L"][2], 2 * seg.com[2], 0.1 * spec.leg_length)
+    if np.linalg.norm(waist) > 1e-6:
+      lines.append(f'      {_capsule("waist", [0, 0, 0], waist, 1.5 * r_leg, grey)}')
     lines += [f'      <body name="torso" pos="{_vec(waist)}">',
               f'        {_joint("trunk", "torso", spec, figures)}',
-              f'        {_inertial(seg)}',
-              f'        {_capsule("torso", [0, 0, 0], [0, 0, top], 2 * r_leg, ".4 .45 .6 1")}']
+              f'        {_inertial(seg)}']
     indent = "        "
+    top_com = seg.com
   else:
-    top = max(shoulders["L"][2], 0.1 * spec.leg_length)
-    lines.append(f'      {_capsule("trunk", [0, 0, 0], [0, 0, top], 2 * r_leg, ".4 .45 .6 1")}')
+    top_com = root.com
+  lines += _upper_body(indent, shoulders, top_com, spec.leg_length, r_leg, grey)
   if arms is not None:
     for side, rgba in (("L", ".25 .55 .85 1"), ("R", ".85 .45 .25 1")):
       ua, fa, elbow, wrist = arms[side]
-      arm_parent_lines += [
+      lines += [
           f'{indent}<body name="upper_arm_{side}" pos="{_vec(shoulders[side])}">',
           f'{indent}  {_joint(f"shoulder_{side}", "shoulder", spec, figures, side)}',
           f'{indent}  {_inertial(ua)}',
@@ -209,18 +252,16 @@ def build(figures: dict, spec: ModelSpec, source: str = "") -> str:
           f'{indent}    {_capsule(f"forearm_{side}", [0, 0, 0], wrist, 0.7 * r_leg, rgba)}',
           f'{indent}  </body>',
           f'{indent}</body>']
-  lines += arm_parent_lines
   if torso is not None:
     lines.append('      </body>')
-  B = figures["segments_model_B_nominal_pose"]
-  hips = figures["hip"]["hip_pitch_joint_in_root_frame_m"]
-  mid = 0.5 * (np.asarray(hips["L"], float) + np.asarray(hips["R"], float))
   for side, rgba in (("L", ".25 .55 .85 1"), ("R", ".85 .45 .25 1")):
     th, sk, ft = B[f"thigh_{side}"], B[f"shank_{side}"], B[f"foot_{side}"]
     knee = th["distal_joint"]["position_m"]
     ankle = sk["distal_joint"]["position_m"]
+    half_h = 0.02 * spec.leg_length
+    plate_top = spec.sole_z + 2 * half_h
     lines += [
-        f'      <body name="thigh_{side}" pos="{_vec(np.asarray(hips[side], float) - mid)}">',
+        f'      <body name="thigh_{side}" pos="{_vec(hip_at[side])}">',
         f'        {_joint(f"hip_{side}", "hip", spec, figures, side)}',
         f'        {_inertial(Segment.of(th))}',
         f'        {_capsule(f"thigh_{side}", [0, 0, 0], knee, r_leg, rgba)}',
@@ -232,9 +273,11 @@ def build(figures: dict, spec: ModelSpec, source: str = "") -> str:
         f'            {_joint(f"ankle_{side}", "ankle", spec, figures, side)}',
         f'            {_inertial(Segment.of(ft))}',
         f'            <geom name="foot_{side}" type="box" size="{(px[-1] - px[0]) / 2 + 0.01:.4g} '
-        f'{max(abs(y) for y in py) + 0.01:.4g} {0.02 * spec.leg_length:.4g}" '
-        f'pos="{(px[-1] + px[0]) / 2:.4g} 0 {spec.sole_z + 0.02 * spec.leg_length:.4g}" rgba="{rgba}"/>',
+        f'{max(abs(y) for y in py) + 0.01:.4g} {half_h:.4g}" '
+        f'pos="{(px[-1] + px[0]) / 2:.4g} 0 {spec.sole_z + half_h:.4g}" rgba="{rgba}"/>',
     ]
+    if plate_top < 0:   # the ankle stands above the plate: a post joins them
+      lines.append(f'            {_capsule(f"ankle_{side}", [0, 0, 0], [0, 0, plate_top], 0.7 * r_leg, rgba)}')
     k = 0
     for x in px:
       for y in py:

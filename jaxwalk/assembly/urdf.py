@@ -74,6 +74,10 @@ ELBOW_MIN_REACH = 0.2
 # A foot's lowest point must lie within this fraction of the robot's height above the lowest
 # point of all: a hand hanging at mid-thigh is not a foot.
 FOOT_LOW_FRACTION = 0.1
+# Links of one side whose lowest points lie within this fraction of the robot's height of
+# the side's lowest point are all candidates for the foot (a roll and a pitch link at the
+# ankle share a height when neither has a collision primitive).
+FOOT_TIE = 0.01
 # Collision primitives and frames within this fraction of the ankle height above the sole
 # make up the contact footprint (robot-data used 0.019 m for Atlas, 0.023 m for COMAN).
 SOLE_BAND = 0.25
@@ -688,6 +692,7 @@ class Leg(NamedTuple):
   ankle: str
   foot_links: tuple          # the ankle pitch joint's child and everything below it
   locked_pitch: tuple        # further joints about y in the foot (toes), locked
+  locked_leg: tuple = ()     # further joints about y between hip and ankle, locked
 
 
 class Arm(NamedTuple):
@@ -720,19 +725,68 @@ def _pitch_joints(urdf: Urdf, pose: Pose, joints, alignment=PITCH_ALIGNMENT) -> 
   return [j for j in joints if _is_free_revolute(urdf, j) and _y_alignment(pose, j) >= alignment]
 
 
+def _axis_text(pose: Pose, joint: str) -> str:
+  """A joint and its world axis, for messages: 'name (0, 1, 0)'."""
+  return f"{joint} ({', '.join(f'{a:.2f}' for a in pose.joint_axis[joint])})"
+
+
+def _foot_link(urdf: Urdf, pose: Pose, side: str, low: dict, z_min: float, span: float):
+  """The foot of one side: among the side's links within reach of the lowest point, the one
+  with the most pitch joints above it, then the deepest: the last body of the leg's chain
+  (an ankle pitch below an ankle roll at the same height, as on Fourier N1)."""
+  lateral = [n for n in low if _SIDE_SIGN[side] * pose.link[n][1, 3] > 1e-6]
+  if not lateral:
+    return None
+  lowest = min(low[n] for n in lateral)
+  if lowest > z_min + FOOT_LOW_FRACTION * max(span, 1e-9):
+    return None
+  tol = max(FOOT_TIE * max(span, 1e-9), 1e-6)
+  near = [n for n in lateral if low[n] <= lowest + tol]
+  def key(n):
+    path = path_from_root(urdf, n)
+    return (-len(_pitch_joints(urdf, pose, path)), round(low[n], 9), -len(path), n)
+  return min(near, key=key)
+
+
+def _leg_roles(urdf: Urdf, pose: Pose, pitch: list) -> tuple:
+  """(hip, knee, ankle, others in the leg, joints in the foot) of a leg's pitch joints.
+
+  Going down the chain, a pitch joint further forward or back of the previous one than below
+  it lies in the foot (a toe); of the rest the first is the hip, the last the ankle, and the
+  knee is the one between them nearest the middle of the leg's height (a two-joint knee, as on
+  Draco 3, keeps one and locks the other).
+  """
+  leg = pitch[:1]
+  for j in pitch[1:]:
+    d = pose.joint_pos[j] - pose.joint_pos[leg[-1]]
+    if len(leg) >= 3 and abs(d[0]) > abs(d[2]) + 1e-9:
+      break
+    leg.append(j)
+  foot = pitch[len(leg):]
+  if len(leg) < 3:
+    return None
+  hip, ankle = leg[0], leg[-1]
+  mid = 0.5 * (pose.joint_pos[hip][2] + pose.joint_pos[ankle][2])
+  knee = min(leg[1:-1], key=lambda j: (abs(pose.joint_pos[j][2] - mid), leg.index(j)))
+  others = [j for j in leg if j not in (hip, knee, ankle)]
+  return hip, knee, ankle, tuple(others), tuple(foot)
+
+
 def find_legs(urdf: Urdf, pose: Pose) -> dict:
-  """The two legs: side -> Leg.  Raises UrdfError when there are not two complete legs."""
+  """The two legs: side -> Leg.  Raises UrdfError when there are not two complete legs.
+
+  A leg is found by structure and world axes at the pose given, never by joint order or
+  name: roll and yaw joints may lie anywhere between the pitch joints.
+  """
   reachable = subtree_links(urdf, urdf.root)
   low = {n: _lowest_point(urdf, pose, n) for n in reachable}
   z_min = min(low.values())
   span = max(pose.link[n][2, 3] for n in reachable) - z_min
   feet = {}
   for side in SIDES:
-    lateral = [n for n in reachable if _SIDE_SIGN[side] * pose.link[n][1, 3] > 1e-6]
-    if lateral:
-      foot = min(lateral, key=lambda n: (round(low[n], 9), len(path_from_root(urdf, n))))
-      if low[foot] <= z_min + FOOT_LOW_FRACTION * max(span, 1e-9):
-        feet[side] = foot
+    foot = _foot_link(urdf, pose, side, low, z_min, span)
+    if foot is not None:
+      feet[side] = foot
   if len(feet) < 2:
     where = " and ".join(f"{'left' if s == 'L' else 'right'} ({feet[s]!r})" for s in feet)
     raise UrdfError(f"{urdf.path}: found {len(feet)} leg{'s' if len(feet) != 1 else ''}"
@@ -744,18 +798,20 @@ def find_legs(urdf: Urdf, pose: Pose) -> dict:
   for side in SIDES:
     own = [j for j in paths[side] if j not in shared]
     pitch = _pitch_joints(urdf, pose, own)
-    if len(pitch) < 3:
+    roles = _leg_roles(urdf, pose, pitch)
+    if roles is None:
       names = ("hip", "knee", "ankle")
-      found = ", ".join(f"{names[i]} {p!r}" for i, p in enumerate(pitch))
-      missing = " and ".join(names[len(pitch):])
-      raise UrdfError(f"{urdf.path}: the {'left' if side == 'L' else 'right'} leg (to link "
-                      f"{feet[side]!r}) has {len(pitch)} revolute joint(s) about y"
-                      f"{' (' + found + ')' if found else ''}: no {missing} pitch (is the "
-                      "root frame x forward, y left, z up?)")
-    hip, knee, ankle = pitch[:3]
+      movable = [j for j in own if urdf.joints[j].kind in _MOVABLE]
+      found = ", ".join(_axis_text(pose, j) for j in movable) or "none"
+      raise UrdfError(
+          f"{urdf.path}: the {'left' if side == 'L' else 'right'} leg (to link "
+          f"{feet[side]!r}) has {len(pitch)} revolute joint(s) about world y where hip, knee "
+          f"and ankle pitch need three (no {' and '.join(names[len(pitch):]) or 'ankle'} "
+          f"pitch); its movable joints and world axes at the nominal pose: {found}")
+    hip, knee, ankle, others, toes = roles
     foot_root = urdf.joints[ankle].child
     legs[side] = Leg(side, hip, knee, ankle, tuple(subtree_links(urdf, foot_root)),
-                     tuple(pitch[3:]))
+                     toes, others)
   return legs
 
 
@@ -1350,6 +1406,11 @@ def figures_from_urdf(path, *, name: str | None = None, nominal_pose=None) -> tu
     if leg.locked_pitch:
       warnings.append(f"leg {leg.side}: joint(s) about y below the ankle locked in the foot: "
                       f"{', '.join(leg.locked_pitch)}")
+    if leg.locked_leg:
+      warnings.append(f"leg {leg.side}: {len(leg.locked_leg) + 3} joints about y between hip "
+                      f"and ankle; kept hip {leg.hip!r}, knee {leg.knee!r}, ankle {leg.ankle!r}"
+                      f", locked {', '.join(repr(j) for j in leg.locked_leg)} (passive or "
+                      "coupled joints the URDF does not mark)")
     if abs(nominal.joint_pos[leg.hip][0] - nominal.joint_pos[leg.ankle][0]) > 0.1 * abs(
         nominal.joint_pos[leg.hip][2] - nominal.joint_pos[leg.ankle][2]):
       warnings.append(f"leg {leg.side} is not straight at the nominal pose")
