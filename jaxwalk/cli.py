@@ -615,20 +615,27 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
 def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF file"),
                 name: str = typer.Option(..., help="robot name (letters, digits, '-' and '_')"),
                 out: Optional[pathlib.Path] = typer.Option(None, help="robot folder to write [robots/NAME]")):
-  """A robot folder (figures.json, robot.toml, MJCF) from a URDF (the thesis's Appendix A)."""
+  """A robot folder (figures.json, robot.toml, MJCF, README.md) from a URDF (the thesis's
+  Appendix A); prints what was imported and loads the written model before it reports."""
   from jaxwalk.assembly.import_urdf import import_urdf as run_import
   try:
     folder, warnings = run_import(urdf, name, out)
   except ConfigError as e:
     _fail(str(e))
+  except (KeyboardInterrupt, SystemExit):
+    raise
+  except Exception as e:   # a URDF this reader did not foresee: still one line, never a traceback
+    _fail(f"{urdf}: cannot import ({type(e).__name__}: {' '.join(str(e).split())}); "
+          "please report this file")
+  typer.echo((folder / "README.md").read_text())
   for w in warnings:
     typer.echo(f"warning: {w}", err=True)
   figures = json.loads((folder / "figures.json").read_text())
   toml = (folder / "robot.toml").read_text()
   typer.echo(f"wrote {folder}: {figures['total_mass_kg']:.3f} kg, L_R {figures['leg_summary']['root_frame_height_above_sole_m']:.3f} m, "
              f"{'trunk joint' if 'trunk_joint = true' in toml else 'no trunk joint'}, "
-             f"{'arms' if 'arms = true' in toml else 'arms lumped'}; check robot.toml, then "
-             f"jaxwalk rollout --robot {folder} --params gh10 --duration 5")
+             f"{'arms' if 'arms = true' in toml else 'arms lumped'}; MuJoCo loads it; check "
+             f"README.md and robot.toml, then jaxwalk rollout --robot {folder} --params gh10 --duration 5")
 
 
 def main():

@@ -1483,6 +1483,7 @@ def _assemble(urdf, name, values, zero, nominal, skel, feet, warnings) -> dict:
       "leg_geometry_per_side": geometry,
       "joints": joints,
       "other_movable_joints_locked_at_nominal_pose": locked,
+      "locked_joints_world_axis_nominal_pose": {j: _vec(nominal.joint_axis[j]) for j in locked},
       "arm_lengths_nominal_pose": {s: _arm_lengths(nominal, arms[s]) for s in arms},
       "whole_body_com": {
           "zero_pose_root_frame_m": _vec(body_zero.com),
