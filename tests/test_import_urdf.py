@@ -14,6 +14,7 @@ from jaxwalk import cli
 from jaxwalk.sim.robot import load_robot
 
 DATA = pathlib.Path(__file__).parent / "data" / "urdf"
+SHARED = pathlib.Path(__file__).resolve().parents[1].parent / "shared"
 RUNNER = CliRunner()
 
 
@@ -83,3 +84,62 @@ def test_bad_input_is_one_line(tmp_path, args, message):
   assert result.exit_code == 2
   lines = [l for l in result.output.strip().splitlines() if l]
   assert len(lines) == 1 and message in lines[0], result.output
+
+
+# ----------------------------------------------------------------------------------------
+# Issue 17: a model MuJoCo loads, and is physical
+# ----------------------------------------------------------------------------------------
+
+def test_valid_inertia_meets_the_triangle_inequality():
+  """Principal moments 1, 2, 4 (1 + 2 < 4 by 1): the two smaller are raised by half the
+  excess each, plus the 1e-5 x 4 margin: 1.50002, 2.50002, 4 -- and nothing is lowered."""
+  from jaxwalk.assembly.import_urdf import valid_inertia
+  fixed, raised = valid_inertia(np.diag([1.0, 2.0, 4.0]))
+  w = np.linalg.eigvalsh(np.asarray(fixed))
+  assert w == pytest.approx([1.50002, 2.50002, 4.0], rel=1e-9)
+  assert [d for _, d in raised] == pytest.approx([0.50002, 0.50002], rel=1e-9)
+  same, none = valid_inertia(np.diag([2.0, 3.0, 4.0]))      # already valid: untouched
+  assert none == [] and np.allclose(same, np.diag([2.0, 3.0, 4.0]))
+
+
+def test_draco_lumped_inertias_load():
+  """Draco 3's link r_knee_fe_lp breaks the triangle inequality (moments 0.000309 +
+  0.000356 < 0.001); the import raises the segment moments, says so, and MuJoCo loads it."""
+  path = SHARED / "robot-urdf-extra" / "draco3" / "draco3.urdf"
+  if not path.exists():
+    pytest.skip(f"{path} absent")
+  from jaxwalk.assembly.import_urdf import import_urdf
+  import tempfile
+  with tempfile.TemporaryDirectory() as d:
+    folder, warnings = import_urdf(path, "draco", pathlib.Path(d) / "draco")
+    fig = json.loads((folder / "figures.json").read_text())
+    for seg in fig["segments_model_B_nominal_pose"].values():
+      w = np.linalg.eigvalsh(np.asarray(seg["inertia_com_kgm2"]))
+      assert w[0] + w[1] >= w[2]
+    assert "r_knee_fe_lp" in " ".join(warnings)
+    assert _mass(folder) == pytest.approx(fig["total_mass_kg"], rel=1e-5)
+
+
+@pytest.mark.parametrize("scale, message", [(0.005, "total mass"), (0.05, "leg")])
+def test_implausible_robots_are_refused(tmp_path, scale, message):
+  """The stick biped (57 kg, legs 0.4 + 0.4 m hip to ankle) with masses x 0.005 (0.285 kg
+  < 0.5 kg), and with lengths x 0.05 (a 0.04 m leg < 0.05 m, the mass kept)."""
+  bodies, hinges = C.biped()
+  if message == "total mass":
+    bodies = [b._replace(mass=None if b.mass is None else b.mass * scale) for b in bodies]
+    path = C.write_urdf(tmp_path / "light.urdf", bodies, hinges)
+  else:
+    path = C.write_urdf(tmp_path / "tiny.urdf", *C.scaled(bodies, hinges, scale))
+  result = RUNNER.invoke(cli.app, ["import-urdf", str(path), "--name", "x", "--out", str(tmp_path / "o")])
+  assert result.exit_code == 2
+  lines = [l for l in result.output.strip().splitlines() if l]
+  assert len(lines) == 1 and lines[0].startswith("error:") and message in lines[0], result.output
+
+
+def test_zero_length_segment_gets_a_shape(tmp_path):
+  """A capsule from a point to itself is refused by MuJoCo; the generator writes a sphere."""
+  from jaxwalk.assembly.mjcf import _capsule
+  xml = _capsule("x", [0.1, 0, 0], [0.1, 0, 0], 0.02, "1 1 1 1")
+  assert 'type="sphere"' in xml and 'pos="0.1 0 0"' in xml
+  m = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{xml}</worldbody></mujoco>")
+  assert m.ngeom == 1

@@ -304,3 +304,12 @@ def random_rotations(names, seed=0):
     p = rng.uniform(-1.2, 1.2)
     out[name] = rpy_matrix((r, p, y))
   return out
+
+
+def scaled(bodies, hinges, s):
+  """The same robot with every length times s (masses kept, inertias times s^2)."""
+  mul = lambda v: tuple(s * x for x in v)  # noqa: E731
+  bodies = [b._replace(com=mul(b.com), inertia=mul(mul(b.inertia)),
+                       shapes=tuple(sh._replace(size=mul(sh.size), centre=mul(sh.centre))
+                                    for sh in b.shapes)) for b in bodies]
+  return bodies, [h._replace(position=mul(h.position)) for h in hinges]

@@ -56,6 +56,7 @@ CONTACT = {"k_z": 81500.0, "d_z": 30.0, "k_xy": 8200.0, "d_xy": 30.0}
 INERTIA_WARN = 0.01
 # Principal moments are kept at least this share of the largest (MuJoCo needs them > 0).
 INERTIA_FLOOR = 1e-6
+INERTIA_MIN = 1e-9      # kg m^2, and at least this (a massless-inertia link zeroed in a file)
 SEGMENT_BLOCKS = ("segments_model_A_zero_pose", "segments_model_A_nominal_pose",
                   "segments_model_B_nominal_pose")
 
@@ -96,7 +97,7 @@ def valid_inertia(inertia) -> tuple[list, list]:
   i = 0.5 * (i + i.T)
   w, v = np.linalg.eigh(i)
   top = max(float(np.abs(w).max()), 1e-12)
-  new = np.maximum(w, INERTIA_FLOOR * top)
+  new = np.maximum(w, max(INERTIA_FLOOR * top, INERTIA_MIN))
   # The largest moment must not exceed the other two together: raise the smaller ones
   # evenly (with a relative margin that survives the MJCF's 6 significant digits).
   excess = new[2] - (new[0] + new[1]) + 1e-5 * new[2]
