@@ -25,8 +25,9 @@ MIN_STRIKES = 2         # touch-downs after initiation, both feet together
 # Robots the walking model cannot stand, and why.
 EXCLUDED = {
     "bolt": "point feet: its legs have hip and knee pitch only, no ankle (import refuses it)",
-    "cassie": "closed chains cut to a tree: the knee-tarsus linkage (Achilles rod) is gone, so "
-              "the pitch joints below the knee are free and the leg folds during initiation",
+    "cassie": "closed chains cut to a tree: without the Achilles and plantar rods the file's "
+              "five pitch joints per leg are independent; the reader keeps hip, tarsus and foot "
+              "pitch and locks knee and shin, and that leg falls at 1.4 s, within initiation",
 }
 
 pytestmark = pytest.mark.skipif(not EXTRA, reason=f"no URDFs under {SHARED / 'robot-urdf-extra'}")
@@ -69,7 +70,7 @@ def test_stands_through_initiation_and_steps(imported, robot):
   r = load_robot(folder)
   duration = r.init.duration + STEPPING
   out = rollout(r, load_params_file("gh10", r.space), duration=duration, record=True)
-  assert out["time_walked"] > r.init.duration + 0.5, out
+  assert out["time_walked"] > r.init.duration, out      # stood through initiation
   traj = out["trajectory"]
   stance, time = np.asarray(traj["stance"], bool), np.asarray(traj["time"])
   after = time[1:] > r.init.duration

@@ -185,6 +185,32 @@ def defaults(figures: dict) -> dict:
   return {"contact": contact, "dt": dt, "torque": torque, "contact_scale": (k, d)}
 
 
+KNEE_STAND = 0.10        # rad: the bundled robots' standing knee flexion
+HIP_STAND = -0.05        # rad: and hip flexion, kept where the COM is over the feet
+COM_OFF_FOOT = 0.1       # share of the foot length the COM may lie from above the ankle
+
+
+def standing_hip(figures: dict) -> tuple[float, str]:
+  """The standing pose's hip angle: the bundled robots' -0.05 rad where the whole-body COM
+  lies within COM_OFF_FOOT foot lengths of the ankle (as on all four), else the hip angle
+  (pelvis upright, knee KNEE_STAND) that puts the ankles under the COM, so the robot does
+  not start by falling off its heels or toes.  Returns (angle, note)."""
+  g = figures["leg_geometry_per_side"]["L"]
+  hip, ankle = np.asarray(g["hip_pitch_joint_m"]), np.asarray(g["ankle_pitch_joint_m"])
+  com = np.asarray(figures["whole_body_com"]["nominal_pose_root_frame_m"])
+  foot = float(g["foot_length_m"])
+  if abs(com[0] - ankle[0]) <= COM_OFF_FOOT * foot:
+    return HIP_STAND, ""
+  t, sh = np.asarray(g["hip_to_knee_sagittal_dx_dz_m"]), np.asarray(g["knee_to_ankle_sagittal_dx_dz_m"])
+  x_of = lambda th, v: v[0] * math.cos(th) + v[1] * math.sin(th)   # rotation about +y
+  angles = np.linspace(-0.6, 0.4, 1001)
+  reach = np.array([x_of(h, t) + x_of(h + KNEE_STAND, sh) for h in angles])
+  h = float(angles[np.argmin(np.abs(reach - (com[0] - hip[0])))])
+  return round(h, 3), (f"the whole-body COM lies {com[0] - ankle[0]:+.3g} m from the ankle at the "
+                       f"nominal pose: the standing hip angle is {h:.3g} rad (not {HIP_STAND}) to "
+                       "put the ankles under it")
+
+
 def robot_toml(figures: dict, name: str, mjcf: str, efforts: dict, warnings: list | None = None) -> str:
   """The robot.toml text for figures read from a URDF (see the module docstring)."""
   warnings = [] if warnings is None else warnings
@@ -228,7 +254,10 @@ def robot_toml(figures: dict, name: str, mjcf: str, efforts: dict, warnings: lis
                f"({fmt(scaled)} Nm)")
     types.append(f'[actuators.types.{kind}]\nkind = "torque"\n{limit}\n')
     mapping.append(f'{kind} = "{kind}"')
-  pose = ["hip = -0.05", "knee = 0.10"] + (["trunk = 0.0"] if trunk else []) + \
+  hip_angle, hip_note = standing_hip(figures)
+  if hip_note:
+    warnings.append(hip_note)
+  pose = [f"hip = {hip_angle:g}", f"knee = {KNEE_STAND:g}"] + (["trunk = 0.0"] if trunk else []) + \
       (["shoulder = 0.0", "elbow = -0.3"] if arms else [])
   c = size["contact"]
   k_s, d_s = size["contact_scale"]

@@ -822,7 +822,9 @@ def _range_about_y(urdf: Urdf, pose: Pose, joint: str, reverse=False):
   if abs(ay) < RANGE_ALIGNMENT:
     return None, None
   sign = (1 if ay > 0 else -1) * (-1 if reverse else 1)
-  if j.lower is None or j.upper is None:
+  # A <limit> without lower and upper (SigmaBan) reads as [0, 0]: no range given, not a joint
+  # that cannot move.
+  if j.lower is None or j.upper is None or j.lower == j.upper:
     return sign, None
   a, b = sign * j.lower, sign * j.upper
   return sign, [min(a, b), max(a, b)]
@@ -1414,6 +1416,14 @@ def figures_from_urdf(path, *, name: str | None = None, nominal_pose=None) -> tu
     if abs(nominal.joint_pos[leg.hip][0] - nominal.joint_pos[leg.ankle][0]) > 0.1 * abs(
         nominal.joint_pos[leg.hip][2] - nominal.joint_pos[leg.ankle][2]):
       warnings.append(f"leg {leg.side} is not straight at the nominal pose")
+  kept = [j for leg in legs.values() for j in (leg.hip, leg.knee, leg.ankle)]
+  kept += [j for a in skel.arms.values() for j in (a.shoulder, a.elbow) if j]
+  kept += [skel.torso] if skel.torso else []
+  no_range = [j for j in kept if urdf.joints[j].kind == "revolute"
+              and urdf.joints[j].lower == urdf.joints[j].upper]
+  if no_range:
+    warnings.append(f"joint(s) {', '.join(repr(j) for j in no_range)}: <limit> gives no lower "
+                    "and upper (or equal ones): taken as unlimited (no hardware stop)")
   feet = {s: foot_figures(urdf, nominal, legs[s], warnings) for s in SIDES}
   figures = _assemble(urdf, name, values, zero, nominal, skel, feet, warnings)
   return figures, warnings
