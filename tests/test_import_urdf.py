@@ -143,3 +143,93 @@ def test_zero_length_segment_gets_a_shape(tmp_path):
   assert 'type="sphere"' in xml and 'pos="0.1 0 0"' in xml
   m = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{xml}</worldbody></mujoco>")
   assert m.ngeom == 1
+
+
+# ----------------------------------------------------------------------------------------
+# Issue 17: the ways a real description differs from NAO's, on the stick biped
+# ----------------------------------------------------------------------------------------
+
+ARM_PARTS = ("shoulder", "upper_arm", "forearm", "hand", "elbow", "wrist")
+
+
+def _without(bodies, hinges, drop):
+  """The biped without the bodies named in `drop` and the joints leading to them."""
+  return [b for b in bodies if b.name not in drop], [h for h in hinges if h.child not in drop]
+
+
+def _quirk(case):
+  """(bodies, hinges, what the figures must show) of one variant of the stick biped."""
+  bodies, hinges = C.biped()
+  by = {h.name: h for h in hinges}
+  if case == "no_arms":
+    drop = {b.name for b in bodies if b.name.startswith(ARM_PARTS)}
+    return (*_without(bodies, hinges, drop), dict(arms=False, warn="no arms"))
+  if case == "one_arm":
+    drop = {b.name for b in bodies if b.name.startswith(ARM_PARTS) and b.name.endswith("_R")}
+    return (*_without(bodies, hinges, drop), dict(arms=False, warn="only one arm"))
+  if case == "no_wrist":
+    return (*_without(bodies, hinges, {"hand_L", "hand_R"}), dict(arms=True))
+  if case == "no_elbow":     # shoulders only: the elbow is locked, the arms lumped
+    return (*_without(bodies, hinges, {f"{p}_{s}" for p in ("forearm", "hand") for s in "LR"}),
+            dict(arms=False, warn="no elbow"))
+  if case == "ankle_roll_first":   # shank -> roll -> pitch -> foot, as on Fourier N1
+    for s in "LR":
+      p, r = by[f"ankle_pitch_{s}"], by[f"ankle_roll_{s}"]
+      by[p.name] = p._replace(axis=r.axis, lower=r.lower, upper=r.upper, name=f"ankle_roll_{s}")
+      by[r.name] = r._replace(axis=p.axis, lower=p.lower, upper=p.upper, name=f"ankle_pitch_{s}")
+    return bodies, list(by.values()), dict(arms=True)
+  if case == "hip_pitch_first":    # pelvis -> pitch -> roll -> yaw -> thigh
+    for s in "LR":
+      y, r, p = by[f"hip_yaw_{s}"], by[f"hip_roll_{s}"], by[f"hip_pitch_{s}"]
+      by[y.name] = y._replace(axis=p.axis, lower=p.lower, upper=p.upper, name=f"hip_pitch_{s}")
+      by[p.name] = p._replace(axis=y.axis, lower=y.lower, upper=y.upper, name=f"hip_yaw_{s}")
+    return bodies, list(by.values()), dict(arms=True)
+  if case == "toe":   # a passive toe pitch 0.12 ahead of and 0.06 below the ankle, whose
+    for s in "LR":    # pad reaches 0.005 below the sole box: the leg's chain runs through it
+      y = C.SIDE_SIGN[s]
+      pad = (C.Shape("box", (0.06, 0.1, 0.02), (0.03, 0.0, -0.015)),)
+      bodies.append(C.Body(f"toe_{s}", 0.1, (0.03, 0.0, -0.01), (1e-5, 1e-5, 1e-5), pad))
+      hinges.append(C.Hinge(f"toe_{s}", "revolute", f"foot_{s}", f"toe_{s}",
+                            (0.12, 0.1 * y, -0.91)))
+    return bodies, hinges, dict(arms=True, warn="locked in the foot")
+  if case == "extra_knee":   # a second, unmarked knee joint 0.1 below the first (Draco 3)
+    for s in "LR":
+      y = C.SIDE_SIGN[s]
+      k = by[f"knee_{s}"]
+      bodies.append(C.Body(f"knee_link_{s}", 0.2, (0.0, 0.0, -0.05), (1e-4, 1e-4, 1e-4)))
+      by[k.name] = k._replace(child=f"knee_link_{s}")
+      by[f"knee2_{s}"] = C.Hinge(f"knee2_{s}", "revolute", f"knee_link_{s}", f"shank_{s}",
+                                 (0.0, 0.1 * y, -0.55), (0.0, 1.0, 0.0), 0.0, 1.0)
+    return bodies, list(by.values()), dict(arms=True, warn="locked 'knee2_")
+  if case == "continuous_and_floating":   # continuous knees, an IMU on a floating joint
+    for s in "LR":
+      by[f"knee_{s}"] = by[f"knee_{s}"]._replace(kind="continuous")
+    bodies.append(C.Body("imu", 0.05, (0.0, 0.0, 0.0), (1e-6, 1e-6, 1e-6)))
+    by["imu"] = C.Hinge("imu", "floating", "torso", "imu", (0.0, 0.0, 0.3))
+    return bodies, list(by.values()), dict(arms=True)
+  raise ValueError(case)
+
+
+@pytest.mark.parametrize("case", ["no_arms", "one_arm", "no_wrist", "no_elbow",
+                                  "ankle_roll_first", "hip_pitch_first", "toe", "extra_knee",
+                                  "continuous_and_floating"])
+def test_quirks_import_into_models_that_load(tmp_path, case):
+  """Each imports (exit 0) into a folder MuJoCo loads, with the URDF's whole mass, legs of
+  hip_pitch/knee/ankle_pitch whatever the joint order, arms simulated only where both arms
+  have shoulder and elbow, the shapes drawn joined, and a warning saying what was assumed."""
+  import visual_check
+  bodies, hinges, want = _quirk(case)
+  path = C.write_urdf(tmp_path / f"{case}.urdf", bodies, hinges)
+  result = RUNNER.invoke(cli.app, ["import-urdf", str(path), "--name", "bot", "--out",
+                                   str(tmp_path / "bot")])
+  assert result.exit_code == 0, result.output
+  folder = tmp_path / "bot"
+  assert _mass(folder) == pytest.approx(sum(b.mass or 0.0 for b in bodies), rel=1e-6)
+  fig = json.loads((folder / "figures.json").read_text())
+  for role, name in (("hip_pitch", "hip_pitch_L"), ("knee_pitch", "knee_L"),
+                     ("ankle_pitch", "ankle_pitch_L")):
+    assert fig["joints"][role]["L"]["source_name"] == name
+  assert ("arms = true" in (folder / "robot.toml").read_text()) is want["arms"]
+  if "warn" in want:
+    assert want["warn"] in result.output, result.output
+  assert visual_check.disjoint(mujoco.MjModel.from_xml_path(str(folder / "bot.xml"))) == []

@@ -979,6 +979,9 @@ def find_skeleton(urdf: Urdf, pose: Pose, warnings: list, legs: dict | None = No
   elif roots:
     warnings.append(f"found only one arm ({next(iter(roots.values()))!r}); arms are lumped "
                     "into the trunk")
+  else:
+    warnings.append("no arms found (no subtree of two or more revolute joints on each side "
+                    "of the trunk): whatever hangs from the trunk is lumped into it")
   # The torso pitch sits between the legs' branch point and the shoulders' (or, without
   # arms, the heaviest link outside the legs).
   if arms:
