@@ -12,9 +12,13 @@ The joints are found from the kinematic tree and the joint axes, never from name
 robots number their joints):
 
 - a leg is the chain from the trunk to a foot, a foot being one of the two lowest parts of the
-  robot, one on each side of the root frame's x-z plane; its first three revolute joints
-  about y (at the nominal pose) that the other leg does not share are hip, knee and ankle
-  pitch;
+  robot, one on each side of the root frame's x-z plane (of the links about as low, the one
+  with the most pitch joints above it: the last body of the chain); of its revolute joints
+  about y (at the nominal pose) that the other leg does not share, in whatever order with
+  roll and yaw joints, the first is the hip, the last one still below the previous rather
+  than ahead of it is the ankle (any after it are toes, locked in the foot), and the knee is
+  the one between nearest the middle of the leg's height (others between are locked, with a
+  warning: the URDF does not say they are passive or coupled);
 - an arm is a subtree that hangs off the trunk on one side and holds at least two revolute
   joints; its elbow is the first joint about y some way down the arm, its shoulder the joint
   before the elbow best aligned with y that does not merely spin the upper arm about itself;
