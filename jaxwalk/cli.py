@@ -622,8 +622,6 @@ def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF 
     folder, warnings = run_import(urdf, name, out)
   except ConfigError as e:
     _fail(str(e))
-  except (KeyboardInterrupt, SystemExit):
-    raise
   except Exception as e:   # a URDF this reader did not foresee: still one line, never a traceback
     _fail(f"{urdf}: cannot import ({type(e).__name__}: {' '.join(str(e).split())}); "
           "please report this file")
