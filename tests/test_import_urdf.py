@@ -67,7 +67,13 @@ def test_synthetic_urdfs_give_loadable_folders(tmp_path, case):
   robot = load_robot(folder)
   assert robot.has_trunk is (case != "waist")     # a waist yaw is no torso pitch
   fig = json.loads((folder / "figures.json").read_text())
-  assert robot.cfg.leg_length == pytest.approx(fig["leg_summary"]["root_frame_height_above_sole_m"])
+  # L_R is the height of the frame the legs branch from: the root (pelvis), or, with the
+  # torso as root, the pelvis below the waist, whose frame sits at the waist point like the
+  # root's: hips 0.05 below the pelvis frame (0.15 below the waist point), 0.8 m of leg, sole
+  # 0.08 below the ankle.
+  assert fig["hip"]["legs_branch_link"] == "pelvis"
+  assert robot.cfg.leg_length == pytest.approx((0.15 if case == "waist" else 0.05) + 0.8 + 0.08)
+  assert robot.cfg.leg_length == pytest.approx(fig["hip"]["legs_branch_link_height_above_sole_m"])
 
 
 @pytest.mark.parametrize("args, message", [

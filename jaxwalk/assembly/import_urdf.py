@@ -151,9 +151,9 @@ def check_plausible(figures: dict, path) -> None:
   if not leg >= MIN_LEG:
     raise ConfigError(f"{path}: the leg from hip {hip!r} to the ankle is {leg:.4g} m, below "
                       f"{MIN_LEG} m: not a walking robot this model is made for")
-  height = float(legs["root_frame_height_above_sole_m"])
+  height = leg_length(figures)[0]
   if not height > 0.5 * leg:
-    raise ConfigError(f"{path}: the root frame is {height:.4g} m above the sole, less than half "
+    raise ConfigError(f"{path}: the legs' branch frame is {height:.4g} m above the sole, less than half "
                       f"the leg ({leg:.4g} m): the legs do not hang below the body at the "
                       "nominal pose")
   for block in ("segments_model_B_nominal_pose",):
@@ -166,12 +166,28 @@ def check_plausible(figures: dict, path) -> None:
                             "has no mass: every link in it is massless or lacks <inertial>")
 
 
+def leg_length(figures: dict) -> tuple[float, str]:
+  """L_R, the thesis's "leg" (Table 4.1: the pelvis frame's height above the sole): the root
+  frame's height where the legs branch from the root link, else the height of the link they
+  branch from (AzureLoong's and ToddlerBot's roots are the upper torso, above a waist chain).
+  Returns (L_R, note: empty where it is the root frame's)."""
+  hip = figures["hip"]
+  root = float(figures["leg_summary"]["root_frame_height_above_sole_m"])
+  branch = hip.get("legs_branch_link")
+  if branch is None or hip["root_frame"].split(" ")[0] == branch:
+    return root, ""
+  height = float(hip["legs_branch_link_height_above_sole_m"])
+  return height, (f"the legs branch from link {branch!r}, not from the root link: L_R is its "
+                  f"frame's height above the sole, {height:.4g} m (the root frame's is "
+                  f"{root:.4g} m)")
+
+
 def defaults(figures: dict) -> dict:
   """The size-dependent defaults of robot.toml (see the module docstring)."""
   from jaxwalk.assembly import scaling
   from jaxwalk.assembly.config import load_controller_table, load_human_model
   mass = float(figures["total_mass_kg"])
-  leg = float(figures["leg_summary"]["root_frame_height_above_sole_m"])
+  leg = leg_length(figures)[0]
   k = min(1.0, (mass / REF_MASS) / (leg / REF_LEG))
   d = min(1.0, (mass / REF_MASS) / math.sqrt(leg / REF_LEG))
   contact = {"k_z": CONTACT["k_z"] * k, "d_z": CONTACT["d_z"] * d,
@@ -215,9 +231,11 @@ def robot_toml(figures: dict, name: str, mjcf: str, efforts: dict, warnings: lis
   """The robot.toml text for figures read from a URDF (see the module docstring)."""
   warnings = [] if warnings is None else warnings
   legs = figures["leg_summary"]
-  leg_length = float(legs["root_frame_height_above_sole_m"])
+  l_r, l_note = leg_length(figures)
+  if l_note:
+    warnings.append(l_note)
   mass = float(figures["total_mass_kg"])
-  l = leg_length / 1.0
+  l = l_r / 1.0
   joints = figures["joints"]
   has = lambda key: bool(joints.get(key)) and joints[key].get("L", joints[key]).get(
       "range_about_world_plus_y_rad") is not None
@@ -275,7 +293,7 @@ def robot_toml(figures: dict, name: str, mjcf: str, efforts: dict, warnings: lis
 name = "{name}"
 mjcf = "{mjcf}"
 figures = "figures.json"
-leg_length = {fmt(leg_length)}     # L_R: root frame height above the sole [m]
+leg_length = {fmt(l_r)}     # L_R: {"root frame" if not l_note else "legs' branch link frame"} height above the sole [m]
 scaling_mass = {fmt(mass)}    # M_R: total mass [kg]
 
 [model]
@@ -301,7 +319,7 @@ speed_sigma = 0.1
 v_margin = 0.05
 
 [open_parameters]
-x_ref_end = [0.0, {fmt(0.14 * leg_length)}]
+x_ref_end = [0.0, {fmt(0.14 * l_r)}]
 
 [contact]
 {contact_note}

@@ -1492,7 +1492,10 @@ def _assemble(urdf, name, values, zero, nominal, skel, feet, warnings) -> dict:
           "hip_pitch_joint_origin_spacing_y_m": _clean(hip_pos["L"][1] - hip_pos["R"][1]),
           "leg_line_spacing_y_m": _clean(knee_pos["L"][1] - knee_pos["R"][1]),
           "leg_line_spacing_note": "lateral distance between the left and right knee joint "
-                                   "origins"},
+                                   "origins",
+          "legs_branch_link": skel.hips_parent,
+          "legs_branch_link_height_above_sole_m":
+              _clean(nominal.link[skel.hips_parent][2, 3] - sole)},
       "leg_summary": {k: g[k] for k in (
           "hip_to_knee_m", "knee_to_ankle_m", "ankle_height_above_sole_m",
           "hip_pitch_axis_height_above_sole_m", "root_frame_height_above_sole_m",
