@@ -12,9 +12,13 @@ The joints are found from the kinematic tree and the joint axes, never from name
 robots number their joints):
 
 - a leg is the chain from the trunk to a foot, a foot being one of the two lowest parts of the
-  robot, one on each side of the root frame's x-z plane; its first three revolute joints
-  about y (at the nominal pose) that the other leg does not share are hip, knee and ankle
-  pitch;
+  robot, one on each side of the root frame's x-z plane (of the links about as low, the one
+  with the most pitch joints above it: the last body of the chain); of its revolute joints
+  about y (at the nominal pose) that the other leg does not share, in whatever order with
+  roll and yaw joints, the first is the hip, the last one still below the previous rather
+  than ahead of it is the ankle (any after it are toes, locked in the foot), and the knee is
+  the one between nearest the middle of the leg's height (others between are locked, with a
+  warning: the URDF does not say they are passive or coupled);
 - an arm is a subtree that hangs off the trunk on one side and holds at least two revolute
   joints; its elbow is the first joint about y some way down the arm, its shoulder the joint
   before the elbow best aligned with y that does not merely spin the upper arm about itself;
@@ -74,6 +78,10 @@ ELBOW_MIN_REACH = 0.2
 # A foot's lowest point must lie within this fraction of the robot's height above the lowest
 # point of all: a hand hanging at mid-thigh is not a foot.
 FOOT_LOW_FRACTION = 0.1
+# Links of one side whose lowest points lie within this fraction of the robot's height of
+# the side's lowest point are all candidates for the foot (a roll and a pitch link at the
+# ankle share a height when neither has a collision primitive).
+FOOT_TIE = 0.01
 # Collision primitives and frames within this fraction of the ankle height above the sole
 # make up the contact footprint (robot-data used 0.019 m for Atlas, 0.023 m for COMAN).
 SOLE_BAND = 0.25
@@ -688,6 +696,7 @@ class Leg(NamedTuple):
   ankle: str
   foot_links: tuple          # the ankle pitch joint's child and everything below it
   locked_pitch: tuple        # further joints about y in the foot (toes), locked
+  locked_leg: tuple = ()     # further joints about y between hip and ankle, locked
 
 
 class Arm(NamedTuple):
@@ -720,19 +729,68 @@ def _pitch_joints(urdf: Urdf, pose: Pose, joints, alignment=PITCH_ALIGNMENT) -> 
   return [j for j in joints if _is_free_revolute(urdf, j) and _y_alignment(pose, j) >= alignment]
 
 
+def _axis_text(pose: Pose, joint: str) -> str:
+  """A joint and its world axis, for messages: 'name (0, 1, 0)'."""
+  return f"{joint} ({', '.join(f'{a:.2f}' for a in pose.joint_axis[joint])})"
+
+
+def _foot_link(urdf: Urdf, pose: Pose, side: str, low: dict, z_min: float, span: float):
+  """The foot of one side: among the side's links within reach of the lowest point, the one
+  with the most pitch joints above it, then the deepest: the last body of the leg's chain
+  (an ankle pitch below an ankle roll at the same height, as on Fourier N1)."""
+  lateral = [n for n in low if _SIDE_SIGN[side] * pose.link[n][1, 3] > 1e-6]
+  if not lateral:
+    return None
+  lowest = min(low[n] for n in lateral)
+  if lowest > z_min + FOOT_LOW_FRACTION * max(span, 1e-9):
+    return None
+  tol = max(FOOT_TIE * max(span, 1e-9), 1e-6)
+  near = [n for n in lateral if low[n] <= lowest + tol]
+  def key(n):
+    path = path_from_root(urdf, n)
+    return (-len(_pitch_joints(urdf, pose, path)), round(low[n], 9), -len(path), n)
+  return min(near, key=key)
+
+
+def _leg_roles(urdf: Urdf, pose: Pose, pitch: list) -> tuple:
+  """(hip, knee, ankle, others in the leg, joints in the foot) of a leg's pitch joints.
+
+  Going down the chain, a pitch joint further forward or back of the previous one than below
+  it lies in the foot (a toe); of the rest the first is the hip, the last the ankle, and the
+  knee is the one between them nearest the middle of the leg's height (a two-joint knee, as on
+  Draco 3, keeps one and locks the other).
+  """
+  leg = pitch[:1]
+  for j in pitch[1:]:
+    d = pose.joint_pos[j] - pose.joint_pos[leg[-1]]
+    if len(leg) >= 3 and abs(d[0]) > abs(d[2]) + 1e-9:
+      break
+    leg.append(j)
+  foot = pitch[len(leg):]
+  if len(leg) < 3:
+    return None
+  hip, ankle = leg[0], leg[-1]
+  mid = 0.5 * (pose.joint_pos[hip][2] + pose.joint_pos[ankle][2])
+  knee = min(leg[1:-1], key=lambda j: (abs(pose.joint_pos[j][2] - mid), leg.index(j)))
+  others = [j for j in leg if j not in (hip, knee, ankle)]
+  return hip, knee, ankle, tuple(others), tuple(foot)
+
+
 def find_legs(urdf: Urdf, pose: Pose) -> dict:
-  """The two legs: side -> Leg.  Raises UrdfError when there are not two complete legs."""
+  """The two legs: side -> Leg.  Raises UrdfError when there are not two complete legs.
+
+  A leg is found by structure and world axes at the pose given, never by joint order or
+  name: roll and yaw joints may lie anywhere between the pitch joints.
+  """
   reachable = subtree_links(urdf, urdf.root)
   low = {n: _lowest_point(urdf, pose, n) for n in reachable}
   z_min = min(low.values())
   span = max(pose.link[n][2, 3] for n in reachable) - z_min
   feet = {}
   for side in SIDES:
-    lateral = [n for n in reachable if _SIDE_SIGN[side] * pose.link[n][1, 3] > 1e-6]
-    if lateral:
-      foot = min(lateral, key=lambda n: (round(low[n], 9), len(path_from_root(urdf, n))))
-      if low[foot] <= z_min + FOOT_LOW_FRACTION * max(span, 1e-9):
-        feet[side] = foot
+    foot = _foot_link(urdf, pose, side, low, z_min, span)
+    if foot is not None:
+      feet[side] = foot
   if len(feet) < 2:
     where = " and ".join(f"{'left' if s == 'L' else 'right'} ({feet[s]!r})" for s in feet)
     raise UrdfError(f"{urdf.path}: found {len(feet)} leg{'s' if len(feet) != 1 else ''}"
@@ -744,18 +802,20 @@ def find_legs(urdf: Urdf, pose: Pose) -> dict:
   for side in SIDES:
     own = [j for j in paths[side] if j not in shared]
     pitch = _pitch_joints(urdf, pose, own)
-    if len(pitch) < 3:
+    roles = _leg_roles(urdf, pose, pitch)
+    if roles is None:
       names = ("hip", "knee", "ankle")
-      found = ", ".join(f"{names[i]} {p!r}" for i, p in enumerate(pitch))
-      missing = " and ".join(names[len(pitch):])
-      raise UrdfError(f"{urdf.path}: the {'left' if side == 'L' else 'right'} leg (to link "
-                      f"{feet[side]!r}) has {len(pitch)} revolute joint(s) about y"
-                      f"{' (' + found + ')' if found else ''}: no {missing} pitch (is the "
-                      "root frame x forward, y left, z up?)")
-    hip, knee, ankle = pitch[:3]
+      movable = [j for j in own if urdf.joints[j].kind in _MOVABLE]
+      found = ", ".join(_axis_text(pose, j) for j in movable) or "none"
+      raise UrdfError(
+          f"{urdf.path}: the {'left' if side == 'L' else 'right'} leg (to link "
+          f"{feet[side]!r}) has {len(pitch)} revolute joint(s) about world y where hip, knee "
+          f"and ankle pitch need three (no {' and '.join(names[len(pitch):]) or 'ankle'} "
+          f"pitch); its movable joints and world axes at the nominal pose: {found}")
+    hip, knee, ankle, others, toes = roles
     foot_root = urdf.joints[ankle].child
     legs[side] = Leg(side, hip, knee, ankle, tuple(subtree_links(urdf, foot_root)),
-                     tuple(pitch[3:]))
+                     toes, others)
   return legs
 
 
@@ -766,7 +826,9 @@ def _range_about_y(urdf: Urdf, pose: Pose, joint: str, reverse=False):
   if abs(ay) < RANGE_ALIGNMENT:
     return None, None
   sign = (1 if ay > 0 else -1) * (-1 if reverse else 1)
-  if j.lower is None or j.upper is None:
+  # A <limit> without lower and upper (SigmaBan) reads as [0, 0]: no range given, not a joint
+  # that cannot move.
+  if j.lower is None or j.upper is None or j.lower == j.upper:
     return sign, None
   a, b = sign * j.lower, sign * j.upper
   return sign, [min(a, b), max(a, b)]
@@ -921,6 +983,9 @@ def find_skeleton(urdf: Urdf, pose: Pose, warnings: list, legs: dict | None = No
   elif roots:
     warnings.append(f"found only one arm ({next(iter(roots.values()))!r}); arms are lumped "
                     "into the trunk")
+  else:
+    warnings.append("no arms found (no subtree of two or more revolute joints on each side "
+                    "of the trunk): whatever hangs from the trunk is lumped into it")
   # The torso pitch sits between the legs' branch point and the shoulders' (or, without
   # arms, the heaviest link outside the legs).
   if arms:
@@ -1350,9 +1415,22 @@ def figures_from_urdf(path, *, name: str | None = None, nominal_pose=None) -> tu
     if leg.locked_pitch:
       warnings.append(f"leg {leg.side}: joint(s) about y below the ankle locked in the foot: "
                       f"{', '.join(leg.locked_pitch)}")
+    if leg.locked_leg:
+      warnings.append(f"leg {leg.side}: {len(leg.locked_leg) + 3} joints about y between hip "
+                      f"and ankle; kept hip {leg.hip!r}, knee {leg.knee!r}, ankle {leg.ankle!r}"
+                      f", locked {', '.join(repr(j) for j in leg.locked_leg)} (passive or "
+                      "coupled joints the URDF does not mark)")
     if abs(nominal.joint_pos[leg.hip][0] - nominal.joint_pos[leg.ankle][0]) > 0.1 * abs(
         nominal.joint_pos[leg.hip][2] - nominal.joint_pos[leg.ankle][2]):
       warnings.append(f"leg {leg.side} is not straight at the nominal pose")
+  kept = [j for leg in legs.values() for j in (leg.hip, leg.knee, leg.ankle)]
+  kept += [j for a in skel.arms.values() for j in (a.shoulder, a.elbow) if j]
+  kept += [skel.torso] if skel.torso else []
+  no_range = [j for j in kept if urdf.joints[j].kind == "revolute"
+              and urdf.joints[j].lower == urdf.joints[j].upper]
+  if no_range:
+    warnings.append(f"joint(s) {', '.join(repr(j) for j in no_range)}: <limit> gives no lower "
+                    "and upper (or equal ones): taken as unlimited (no hardware stop)")
   feet = {s: foot_figures(urdf, nominal, legs[s], warnings) for s in SIDES}
   figures = _assemble(urdf, name, values, zero, nominal, skel, feet, warnings)
   return figures, warnings
@@ -1414,7 +1492,10 @@ def _assemble(urdf, name, values, zero, nominal, skel, feet, warnings) -> dict:
           "hip_pitch_joint_origin_spacing_y_m": _clean(hip_pos["L"][1] - hip_pos["R"][1]),
           "leg_line_spacing_y_m": _clean(knee_pos["L"][1] - knee_pos["R"][1]),
           "leg_line_spacing_note": "lateral distance between the left and right knee joint "
-                                   "origins"},
+                                   "origins",
+          "legs_branch_link": skel.hips_parent,
+          "legs_branch_link_height_above_sole_m":
+              _clean(nominal.link[skel.hips_parent][2, 3] - sole)},
       "leg_summary": {k: g[k] for k in (
           "hip_to_knee_m", "knee_to_ankle_m", "ankle_height_above_sole_m",
           "hip_pitch_axis_height_above_sole_m", "root_frame_height_above_sole_m",
@@ -1422,6 +1503,7 @@ def _assemble(urdf, name, values, zero, nominal, skel, feet, warnings) -> dict:
       "leg_geometry_per_side": geometry,
       "joints": joints,
       "other_movable_joints_locked_at_nominal_pose": locked,
+      "locked_joints_world_axis_nominal_pose": {j: _vec(nominal.joint_axis[j]) for j in locked},
       "arm_lengths_nominal_pose": {s: _arm_lengths(nominal, arms[s]) for s in arms},
       "whole_body_com": {
           "zero_pose_root_frame_m": _vec(body_zero.com),
