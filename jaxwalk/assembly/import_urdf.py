@@ -19,7 +19,7 @@ then rerun `python -m jaxwalk.assembly.mjcf DIR`):
   both shoulder and elbow pitch;
 - contact: the thesis's Table 3.2 figures for CoMan, WalkMan and Atlas, used as they are for
   robots of CoMan's weight and up; lighter robots get them dynamically scaled from CoMan
-  (MODEL §2: stiffness like force over length, m/l; damping like force over speed,
+  (model.md §2: stiffness like force over length, m/l; damping like force over speed,
   m/sqrt(l)); the sole mesh spans the foot's footprint (4 x 2 points);
 - time step: CoMan's 0.5 ms, times sqrt(l) below CoMan's leg (a contact's period scales with
   the time ratio);
@@ -46,10 +46,9 @@ import numpy as np
 
 from jaxwalk.assembly.config import ConfigError
 
-_LEGS = (("hip", "hip_pitch"), ("knee", "knee_pitch"), ("ankle", "ankle_pitch"))
 MIN_MASS = 0.5          # kg: below this a URDF is not a walker (a gripper, a placeholder)
 MIN_LEG = 0.05          # m: hip-to-ankle length below which it is refused
-# CoMan, the reference of the thesis's contact figures (Table 3.2) and time step (MODEL §1).
+# CoMan, the reference of the thesis's contact figures (Table 3.2) and time step (model.md §1).
 REF_MASS, REF_LEG, REF_DT = 31.0, 0.52, 0.0005
 CONTACT = {"k_z": 81500.0, "d_z": 30.0, "k_xy": 8200.0, "d_xy": 30.0}
 # A segment's principal moment raised by more than this share of its largest is a warning.
@@ -279,8 +278,8 @@ def robot_toml(figures: dict, name: str, mjcf: str, efforts: dict, warnings: lis
       (["shoulder = 0.0", "elbow = -0.3"] if arms else [])
   c = size["contact"]
   k_s, d_s = size["contact_scale"]
-  contact_note = ("# the thesis's Table 3.2 (MODEL §9), as for CoMan, WALK-MAN and Atlas" if k_s >= 1.0
-                  else f"# Table 3.2 scaled from CoMan (MODEL §2): stiffness x {k_s:.3g} (m/l), "
+  contact_note = ("# the thesis's Table 3.2 (model.md §9), as for CoMan, WALK-MAN and Atlas" if k_s >= 1.0
+                  else f"# Table 3.2 scaled from CoMan (model.md §2): stiffness x {k_s:.3g} (m/l), "
                        f"damping x {d_s:.3g} (m/sqrt(l))")
   src = figures.get("source", {})
   return f'''# {name} -- imported from {src.get("path", "a URDF")} by `jaxwalk import-urdf`.
