@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import pathlib
 import tomllib
 from typing import Any
@@ -133,7 +134,7 @@ class RobotConfig:
   arms: bool
   imu: str
   dt: float
-  engine: str               # rigid-body terms: "planar" (default) or "mjx" (physics.py)
+  engine: str               # "planar" (default), "mjx" (physics.py), "pallas", "unroll" (sim/kernel.py)
   init_duration: float
   # gait state machine (MODEL §5)
   stance_threshold: float
@@ -191,12 +192,15 @@ def _load_toml(path: pathlib.Path) -> dict:
     raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
 
 
-ENGINES = ("planar", "mjx")
+# planar and mjx compute the rigid-body terms (physics.py); pallas and unroll are the planar
+# physics stepped by a GPU kernel or an unrolled scan (sim/kernel.py).
+ENGINES = ("planar", "mjx", "pallas", "unroll")
 POSE_JOINTS = ("hip", "knee", "trunk", "shoulder", "elbow")
 
 
 def _engine(sim: _Reader) -> str:
-  value = sim.table.get("engine", "planar")
+  # JAXWALK_ENGINE picks the engine for every robot of a process (a GPU run, a benchmark).
+  value = os.environ.get("JAXWALK_ENGINE") or sim.table.get("engine", "planar")
   if value not in ENGINES:
     sim._fail("engine", f"must be one of {', '.join(ENGINES)}, got {value!r}")
   return value

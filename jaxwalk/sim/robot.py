@@ -271,7 +271,7 @@ def _load(folder: str) -> Robot:
   limits[unlimited] = (-np.pi, np.pi)
 
   soles = np.array([[(x, y, cfg.sole_z) for x in cfg.points_x for y in cfg.points_y] for _ in feet])
-  pm = physics.physics_model(cfg.mjcf, m, feet, soles, m.body("pelvis").id, cfg.engine)
+  pm = physics.physics_model(cfg.mjcf, m, feet, soles, m.body("pelvis").id, physics_engine(cfg.engine))
   imu_body = m.body("torso" if cfg.imu == "torso" else "pelvis").id
 
   dscale = r.time if cfg.scale_durations else 1.0
@@ -322,6 +322,19 @@ def _load(folder: str) -> Robot:
       init=init, delays=delays, delay_length=int(delays.max()) + 1,
       tau_activation=human.tau_activation * tscale, perturbation_speed=g["search.perturbation_speed"],
       cot_sigma=g["fitness.cot_sigma"], mass=mass, weight=weight, dt=cfg.dt)
+
+
+def physics_engine(engine: str) -> str:
+  """The rigid-body engine behind a rollout engine: pallas and unroll step the planar one."""
+  return "planar" if engine in ("pallas", "unroll") else engine
+
+
+def with_engine(robot: Robot, engine: str) -> Robot:
+  """The same robot stepped by another engine (a benchmark puts several side by side)."""
+  if physics_engine(engine) != robot.physics.engine:
+    raise ValueError(f"engine {engine!r} needs the {physics_engine(engine)} physics, the robot "
+                     f"was built with {robot.physics.engine}")
+  return dataclasses.replace(robot, cfg=dataclasses.replace(robot.cfg, engine=engine))
 
 
 def load_robot(robot: str | pathlib.Path) -> Robot:

@@ -78,10 +78,10 @@ def _initial_states(robot: Robot, params, push):
   return jax.vmap(one)(params, push)
 
 
-def _chunk(robot: Robot, n_steps: int, state, p, ground: Ground, k0):
+def _chunk(robot: Robot, n_steps: int, state, p, ground: Ground, k0, unroll: int = 1):
   """CHUNK steps of one walk from step k0 (a walk that has ended stays frozen)."""
   body = lambda s, k: (walker.step(robot, p, s, ground, k, n_steps)[0], None)
-  return jax.lax.scan(body, state, k0 + jnp.arange(CHUNK, dtype=jnp.int32))[0]
+  return jax.lax.scan(body, state, k0 + jnp.arange(CHUNK, dtype=jnp.int32), unroll=unroll)[0]
 
 
 def _ground_axis(ground: Ground):
@@ -90,17 +90,25 @@ def _ground_axis(ground: Ground):
 
 
 @functools.lru_cache(maxsize=None)
-def _simulate_fn(robot: Robot, n_steps: int):
+def _simulate_fn(robot: Robot, n_steps: int, unroll: int | None = None):
   """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
 
-  `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.
+  `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.  The
+  robot's engine (robot.toml [sim] engine) picks how a chunk is stepped: "pallas" runs it
+  as one GPU kernel (kernel.py), "unroll" unrolls the scan kernel.UNROLL steps.
   """
+  if unroll is None and robot.cfg.engine == "pallas":
+    from jaxwalk.sim import kernel
+    return kernel.simulate_fn(robot, n_steps, kernel.kernel_config())
+  if unroll is None:
+    from jaxwalk.sim import kernel
+    unroll = kernel.UNROLL if robot.cfg.engine == "unroll" else 1
   n_chunks = -(-n_steps // CHUNK)
 
   def run(params, ground: Ground, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
-    chunk = lambda state, p, g, k0: _chunk(robot, n_steps, state, p, g, k0)
+    chunk = lambda state, p, g, k0: _chunk(robot, n_steps, state, p, g, k0, unroll)
     g_axis = _ground_axis(ground)
 
     def cond(c):
