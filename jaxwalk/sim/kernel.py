@@ -173,23 +173,26 @@ _REDUCE = {"reduce_sum": lax.add_p, "reduce_max": lax.max_p, "reduce_min": lax.m
 class _Lanes:
   """Evaluates a per-walk jaxpr with every array element apart (see the module docstring)."""
 
-  def __init__(self, block: int, barrier: bool = False):
+  def __init__(self, block: int, xp=jnp):
     self.block = block
-    self.barrier = barrier   # interpret mode: keep XLA CPU from fusing (and recomputing) it all
+    self.xp = xp   # jnp inside a kernel, np for the NumPy runner
 
   # elements
   def lane(self, e, dtype):
     """Element e as a (BLOCK,) array of dtype."""
     e = e.get() if isinstance(e, _Lazy) else e
+    xp = self.xp
     if _const(e):
-      return jnp.full((self.block,), e, dtype)
+      return xp.full((self.block,), e, dtype)
     e = e.astype(dtype) if e.dtype != dtype else e
-    return e if e.shape == (self.block,) else jnp.broadcast_to(e, (self.block,))
+    return e if e.shape == (self.block,) else xp.broadcast_to(e, (self.block,))
 
   def _bind(self, prim, params, elems, dtypes):
     vals = [e.get() if isinstance(e, _Lazy) else e for e in elems]
     if all(_const(v) for v in vals):
-      return np.asarray(_eager(prim, [np.asarray(v, d) for v, d in zip(vals, dtypes)], params))[()]
+      return np.asarray(_fold(prim, params, vals, dtypes))[()]
+    if self.xp is np:
+      return _numpy_op(prim.name, params, vals, dtypes)
     shape = (self.block,) if any(not _const(v) and v.ndim == 1 for v in vals) else ()
     xs = []
     for v, d in zip(vals, dtypes):
@@ -199,8 +202,6 @@ class _Lanes:
         v = jnp.broadcast_to(v, shape)
       xs.append(v)
     out = prim.bind(*xs, **params)
-    if self.barrier:
-      out = lax.optimization_barrier(out)
     return out
 
   def elementwise(self, prim, params, ins, dtypes, out_shape):
@@ -259,7 +260,7 @@ class _Lanes:
     fn = getattr(self, "p_" + eqn.primitive.name.replace("-", "_"), None)
     if fn is not None and eqn.primitive.name in _MOVES:
       return fn(eqn.params, ins, in_dt, [v.aval for v in eqn.outvars])
-    out = _eager(eqn.primitive, [_np(x, d) for x, d in zip(ins, in_dt)], eqn.params)
+    out = _fold(eqn.primitive, eqn.params, [_np(x, d) for x, d in zip(ins, in_dt)], in_dt)
     return [_obj(o) for o in out] if eqn.primitive.multiple_results else _obj(out)
 
   # data movement: elements move, nothing is emitted
@@ -404,11 +405,12 @@ class _Lanes:
       e = e.get() if isinstance(e, _Lazy) else e
       if _const(e):
         return np.asarray(np.round(e) if even else np.sign(e) * np.floor(np.abs(e) + 0.5), dt[0])[()]
+      xp = self.xp
       if not even:
-        return jnp.sign(e) * jnp.floor(jnp.abs(e) + 0.5)
-      r = jnp.floor(e + 0.5)
-      odd = (r - 2.0 * jnp.floor(0.5 * r)) != 0.0
-      return jnp.where((r - e == 0.5) & odd, r - 1.0, r)
+        return xp.sign(e) * xp.floor(xp.abs(e) + 0.5)
+      r = xp.floor(e + 0.5)
+      odd = (r - 2.0 * xp.floor(0.5 * r)) != 0.0
+      return xp.where((r - e == 0.5) & odd, r - 1.0, r)
 
     res = np.empty(ins[0].shape, object)
     for idx in np.ndindex(ins[0].shape):
@@ -425,7 +427,7 @@ class _Lanes:
       row = _Lazy(lambda: self._row(row_v[()], line.length))
       res = np.empty((1, line.width), object)
       for j in range(line.width):
-        res[0, j] = _Lazy(lambda j=j: line.ref[row.get(), j, :])
+        res[0, j] = _Lazy(lambda j=j: self.xp.array(line.ref[row.get(), j, :]))
       return res
     if name == "dynamic_update_slice" and isinstance(line, DelayRef):
       update, row_v, col_v = ins[1], ins[2], ins[3]
@@ -443,7 +445,52 @@ class _Lanes:
     e = e.get() if isinstance(e, _Lazy) else e
     if _const(e):
       return int(np.clip(e, 0, length - 1))
-    return jnp.clip(e, 0, length - 1)   # dynamic_slice clamps its start
+    return self.xp.clip(e, 0, length - 1)   # dynamic_slice clamps its start
+
+
+_NUMPY = {
+    "add": np.add, "sub": np.subtract, "mul": np.multiply, "neg": np.negative, "max": np.maximum,
+    "min": np.minimum, "abs": np.abs, "sign": np.sign, "cos": np.cos, "sin": np.sin, "exp": np.exp,
+    "log": np.log, "sqrt": np.sqrt, "tanh": np.tanh, "floor": np.floor, "ceil": np.ceil,
+    "lt": np.less, "gt": np.greater, "le": np.less_equal, "ge": np.greater_equal, "eq": np.equal,
+    "ne": np.not_equal, "and": np.bitwise_and, "or": np.bitwise_or, "not": np.invert,
+    "is_finite": np.isfinite, "pow": np.power, "atan2": np.arctan2,
+}
+
+
+def _fold(prim, params, vals, dtypes):
+  """A primitive on constants: by NumPy where it has the rule (fast), else by JAX now."""
+  if prim.name in _NUMPY or prim.name in _NUMPY_MORE:
+    out = _numpy_op(prim.name, params, vals, dtypes)
+    return np.asarray(out, out.dtype if prim.name == "convert_element_type" else None)
+  return _eager(prim, [np.asarray(v, d) for v, d in zip(vals, dtypes)], params)
+
+
+_NUMPY_MORE = {"div", "rem", "select_n", "convert_element_type", "integer_pow", "clamp"}
+
+
+def _numpy_op(name, params, vals, dtypes):
+  """One lax primitive on NumPy lanes, in the operands' float32/int32/bool types."""
+  xs = [np.asarray(v, d) for v, d in zip(vals, dtypes)]
+  with np.errstate(all="ignore"):
+    if name in _NUMPY:
+      return _NUMPY[name](*xs)
+    if name == "div":
+      if np.issubdtype(dtypes[0], np.integer):
+        return (np.sign(xs[0]) * np.sign(xs[1]) * (np.abs(xs[0]) // np.abs(xs[1]))).astype(dtypes[0])
+      return np.divide(*xs)
+    if name == "rem":
+      return np.fmod(*xs)
+    if name == "select_n":
+      return np.choose(xs[0].astype(np.int32), xs[1:]) if len(xs) > 3 else np.where(xs[0], xs[2], xs[1])
+    if name == "convert_element_type":
+      return xs[0].astype(params["new_dtype"])
+    if name == "integer_pow":
+      y = params["y"]
+      return np.power(xs[0], y) if y >= 0 else np.asarray(1.0, xs[0].dtype) / np.power(xs[0], -y)
+    if name == "clamp":
+      return np.clip(xs[1], xs[0], xs[2])
+  raise NotImplementedError(f"kernel: no NumPy rule for {name}")
 
 
 _MOVES = {"reshape", "squeeze", "expand_dims", "broadcast_in_dim", "slice", "concatenate", "stack",
@@ -515,89 +562,136 @@ def unpack(lay: Layout, sf, si, delay):
 
 
 # -- the kernel ---------------------------------------------------------------------------
-def _kernel_body(robot, n_steps: int, cfg: KernelConfig):
+def _elems(values, shapes):
+  """Flat (BLOCK,) rows -> one element array per leaf shape."""
+  out, pos = [], 0
+  for sh in shapes:
+    size = int(np.prod(sh))
+    arr = np.empty(size, object)
+    for j in range(size):
+      arr[j] = values[pos + j]
+    out.append(arr.reshape(sh))
+    pos += size
+  return out
+
+
+def _scalar(x):
+  out = np.empty((), object)
+  out[()] = x
+  return out
+
+
+class StepBody(NamedTuple):
+  """The interpreted step over a block: body(k, carry) -> carry, carry the flat state rows."""
+  body: object
+  specs: tuple      # Layout.leaves
+  p_shapes: tuple   # ReflexParams leaf shapes
+  n_params: int
+
+
+def step_body(robot, n_steps: int, lanes: "_Lanes", line: DelayRef, param_rows, ground_rows):
+  """The step of walker.step on a block, shared by the kernel and the NumPy runner.
+
+  param_rows / ground_rows: (BLOCK,) rows of the walks' parameters and grounds; the carry
+  is the list of (BLOCK,) rows of the state's float then integer leaves' elements, in leaf
+  order (bool as int32 0/1).
+  """
   closed = step_jaxpr(robot, n_steps)
-  lay = layout(robot)
-  jaxpr = closed.jaxpr
-  specs = lay.leaves
+  specs = layout(robot).leaves
   p_shapes = [tuple(l.shape) for l in jax.tree_util.tree_leaves(_example(robot)[1])]
-  n_params = sum(int(np.prod(sh)) for sh in p_shapes)
+  params = _elems(param_rows, p_shapes)
+  ground = _elems(ground_rows, [()] * 5)
+  xp = lanes.xp
 
-  def kernel(k0_ref, p_ref, g_ref, sf_ref, si_ref, d_in_ref, sf_out, si_out, d_ref):
-    lanes = _Lanes(cfg.block, barrier=os.environ.get("JAXWALK_KERNEL_BARRIER") == "1")
-    del d_in_ref   # aliased to d_ref: the same buffer
-    k0 = k0_ref[0]
-    params, pos = [], 0
-    for sh in p_shapes:
-      size = int(np.prod(sh))
-      arr = np.empty(size, object)
-      for j in range(size):
-        arr[j] = p_ref[pos + j, :]
-      params.append(arr.reshape(sh))
-      pos += size
-    ground = [_obj_lane(g_ref[j, :]) for j in range(5)]
-    line = DelayRef(d_ref, *lay.delay_shape)
-
-    def load():
-      carry = []
-      for spec in specs:
-        if spec is None:
-          continue
-        src = sf_ref if spec.kind == "f" else si_ref
-        for j in range(int(np.prod(spec.shape))):
-          carry.append(src[spec.offset + j, :])
-      return carry
-
-    def split(carry):
-      """Flat carry -> per-leaf element arrays in the jaxpr's order."""
-      leaves, pos = [], 0
-      for spec in specs:
-        if spec is None:
-          leaves.append(line)
-          continue
-        size = int(np.prod(spec.shape))
-        items = carry[pos:pos + size]
-        pos += size
-        if spec.dtype == np.bool_:
-          items = [x != 0 for x in items]
-        arr = np.empty(size, object)
-        for j, x in enumerate(items):
-          arr[j] = x
-        leaves.append(arr.reshape(spec.shape))
-      return leaves
-
-    def join(leaves):
-      carry = []
-      for spec, leaf in zip(specs, leaves):
-        if spec is None:
-          continue
-        dt = jnp.float32 if spec.kind == "f" else jnp.int32
-        carry += [lanes.lane(e, jnp.bool_ if spec.dtype == np.bool_ else spec.dtype).astype(dt)
-                  for e in leaf.reshape(-1)]
-      return carry
-
-    def body(i, carry):
-      k = k0 + i
-      args = split(carry) + params + ground + [_obj_lane(k)]
-      return join(lanes.run(jaxpr, closed.consts, args))
-
-    carry = lax.fori_loop(0, cfg.k_steps, body, load())
-    pos = 0
+  def split(carry):
+    leaves, pos = [], 0
     for spec in specs:
       if spec is None:
+        leaves.append(line)
         continue
-      dst = sf_out if spec.kind == "f" else si_out
-      for j in range(int(np.prod(spec.shape))):
-        dst[spec.offset + j, :] = carry[pos]
-        pos += 1
+      size = int(np.prod(spec.shape))
+      items = carry[pos:pos + size]
+      pos += size
+      if spec.dtype == np.bool_:
+        items = [x != 0 for x in items]
+      leaves.append(_elems(items, [spec.shape])[0])
+    return leaves
+
+  def join(leaves):
+    carry = []
+    for spec, leaf in zip(specs, leaves):
+      if spec is None:
+        continue
+      dt = xp.float32 if spec.kind == "f" else xp.int32
+      src = xp.bool_ if spec.dtype == np.bool_ else spec.dtype
+      carry += [lanes.lane(e, src).astype(dt) for e in leaf.reshape(-1)]
+    return carry
+
+  def body(k, carry):
+    args = split(carry) + params + ground + [_scalar(k)]
+    return join(lanes.run(closed.jaxpr, closed.consts, args))
+
+  return body
+
+
+def state_rows(specs, ref_f, ref_i):
+  """The carry's rows read from the float and integer state blocks (refs or arrays)."""
+  carry = []
+  for spec in specs:
+    if spec is None:
+      continue
+    src = ref_f if spec.kind == "f" else ref_i
+    carry += [src[spec.offset + j, :] for j in range(int(np.prod(spec.shape)))]
+  return carry
+
+
+def store_rows(specs, carry, ref_f, ref_i):
+  pos = 0
+  for spec in specs:
+    if spec is None:
+      continue
+    dst = ref_f if spec.kind == "f" else ref_i
+    for j in range(int(np.prod(spec.shape))):
+      dst[spec.offset + j, :] = carry[pos]
+      pos += 1
+
+
+def _n_params(robot) -> int:
+  return sum(int(np.prod(np.shape(l))) for l in jax.tree_util.tree_leaves(_example(robot)[1]))
+
+
+def _kernel_body(robot, n_steps: int, cfg: KernelConfig):
+  lay = layout(robot)
+  n_params = _n_params(robot)
+
+  def kernel(k0_ref, p_ref, g_ref, sf_ref, si_ref, d_in_ref, sf_out, si_out, d_ref):
+    del d_in_ref   # aliased to d_ref: the delay line is read and written there
+    lanes = _Lanes(cfg.block)
+    k0 = k0_ref[0]
+    body = step_body(robot, n_steps, lanes, DelayRef(d_ref, *lay.delay_shape),
+                     [p_ref[j, :] for j in range(n_params)], [g_ref[j, :] for j in range(5)])
+    carry = lax.fori_loop(0, cfg.k_steps, lambda i, c: body(k0 + i, c),
+                          state_rows(lay.leaves, sf_ref, si_ref))
+    store_rows(lay.leaves, carry, sf_out, si_out)
 
   return kernel, n_params
 
 
-def _obj_lane(x):
-  out = np.empty((), object)
-  out[()] = x
-  return out.reshape(())
+def numpy_chunk(robot, n_steps: int, sf, si, delay, p_rows, g_rows, k0: int, k_steps: int):
+  """The kernel's chunk run by the same interpreter on NumPy lanes (no compile): the check
+  of the interpreter that the suite can afford on a CPU.  Arrays as chunk_fn's; returns
+  (sf, si, delay) as new NumPy arrays."""
+  lay = layout(robot)
+  sf, si, delay = (np.array(x) for x in (sf, si, delay))
+  block = sf.shape[-1]
+  lanes = _Lanes(block, xp=np)
+  body = step_body(robot, n_steps, lanes, DelayRef(delay, *lay.delay_shape),
+                   list(np.asarray(p_rows, np.float32)), list(np.asarray(g_rows, np.float32)))
+  carry = state_rows(lay.leaves, sf, si)
+  for i in range(k_steps):
+    carry = body(np.int32(k0 + i), carry)
+  store_rows(lay.leaves, carry, sf, si)
+  return sf, si, delay
 
 
 def chunk_fn(robot, n_steps: int, batch: int, cfg: KernelConfig | None = None):
