@@ -89,12 +89,16 @@ def _no_fences():
       os.environ["JAXWALK_FENCES"] = old
 
 
+@functools.lru_cache(maxsize=None)
 def _example(robot):
-  """One walk's initial state, params and ground (shapes and dtypes only matter)."""
+  """One walk's initial state, params and ground as NumPy values (their shapes and dtypes
+  are what matters), computed now even when called inside a trace."""
   from jaxwalk.assembly.params import as_reflex_params
   from jaxwalk.model.contact import flat_ground
-  p = as_reflex_params(jnp.asarray(robot.space.gh10, jnp.float32))
-  return walker.init(robot, p), p, flat_ground()
+  with jax.ensure_compile_time_eval():
+    p = as_reflex_params(jnp.asarray(robot.space.gh10, jnp.float32))
+    out = walker.init(robot, p), p, flat_ground()
+  return jax.tree_util.tree_map(np.asarray, out)
 
 
 @functools.lru_cache(maxsize=None)
@@ -149,11 +153,20 @@ def _np(v, dtype) -> np.ndarray:
   return np.asarray([e for e in v.flat], dtype).reshape(v.shape) if v.size else np.zeros(v.shape, dtype)
 
 
+_EAGER = {}
+
+
 def _eager(prim, args, params):
-  """Evaluate a primitive on constants now, at trace time."""
-  with jax.ensure_compile_time_eval():
-    out = prim.bind(*[jnp.asarray(a) for a in args], **params)
-  return [np.asarray(o) for o in out] if prim.multiple_results else np.asarray(out)
+  """Evaluate a primitive on constants now, at trace time.  Memoized: warm_up() fills the
+  memo outside any trace, so tracing the kernel (under jit or shard_map) computes none."""
+  args = [np.asarray(a) for a in args]
+  key = (prim.name, str(sorted(params.items(), key=lambda kv: kv[0])),
+         tuple((a.dtype.str, a.shape, a.tobytes()) for a in args))
+  if key not in _EAGER:
+    with jax.ensure_compile_time_eval():
+      out = prim.bind(*[jnp.asarray(a) for a in args], **params)
+    _EAGER[key] = [np.asarray(o) for o in out] if prim.multiple_results else np.asarray(out)
+  return _EAGER[key]
 
 
 def _broadcasts(shapes, out) -> bool:
@@ -427,7 +440,7 @@ class _Lanes:
       row = _Lazy(lambda: self._row(row_v[()], line.length))
       res = np.empty((1, line.width), object)
       for j in range(line.width):
-        res[0, j] = _Lazy(lambda j=j: self.xp.array(line.ref[row.get(), j, :]))
+        res[0, j] = _Lazy(lambda j=j: self._load(line.ref, row.get(), j))
       return res
     if name == "dynamic_update_slice" and isinstance(line, DelayRef):
       update, row_v, col_v = ins[1], ins[2], ins[3]
@@ -440,6 +453,10 @@ class _Lanes:
         line.ref[row, j, :] = self.lane(update[0, j], jnp.float32)
       return line
     raise NotImplementedError(f"kernel: the delay line goes through {name}")
+
+  def _load(self, ref, row, j):
+    x = ref[row, j, :]
+    return x.copy() if self.xp is np else x   # a NumPy row is a view of the line
 
   def _row(self, e, length):
     e = e.get() if isinstance(e, _Lazy) else e
@@ -694,6 +711,18 @@ def numpy_chunk(robot, n_steps: int, sf, si, delay, p_rows, g_rows, k0: int, k_s
   return sf, si, delay
 
 
+@functools.lru_cache(maxsize=None)
+def warm_up(robot, n_steps: int):
+  """One interpreted step on NumPy lanes, outside any trace (fills _eager's memo)."""
+  lay = layout(robot)
+  s, p, g = _example(robot)
+  states = jax.tree_util.tree_map(lambda a: np.asarray(a)[None], s)
+  sf, si, d = pack(lay, states)
+  p_rows = _param_rows(jax.tree_util.tree_map(lambda a: jnp.asarray(a)[None], p), 1)
+  g_rows = jnp.stack([jnp.reshape(jnp.asarray(v, jnp.float32), (1,)) for v in g])
+  numpy_chunk(robot, n_steps, sf, si, d, p_rows, g_rows, 0, 1)
+
+
 def chunk_fn(robot, n_steps: int, batch: int, cfg: KernelConfig | None = None):
   """(k0 (1,) i32, params (20, B), ground (5, B), sf, si, delay) -> (sf, si, delay): K steps.
 
@@ -701,6 +730,7 @@ def chunk_fn(robot, n_steps: int, batch: int, cfg: KernelConfig | None = None):
   """
   cfg = cfg or kernel_config()
   lay = layout(robot)
+  warm_up(robot, n_steps)
   kernel, n_params = _kernel_body(robot, n_steps, cfg)
   blk = cfg.block
   if batch % blk:
@@ -744,6 +774,7 @@ def simulate_fn(robot, n_steps: int, cfg: KernelConfig | None = None):
   from jaxwalk.sim import rollout
   cfg = cfg or kernel_config()
   lay = layout(robot)
+  warm_up(robot, n_steps)   # outside the jit below: the interpreter's constants, computed now
   n_chunks = -(-n_steps // cfg.k_steps)
 
   def run(params, ground, push):

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# One GPU call for issue 19: the one-kernel engine (pallas), the unrolled scan (unroll) and
+# today's XLA engine (planar) side by side in the same processes on the same card.  Stages in
+# order of value, each under its own time limit (well inside 8 minutes together), each
+# appending JSON lines to $OUT/results.jsonl, so a stage cut short or a kernel that fails to
+# compile still leaves the others' figures and the error text:
+#
+#   bash tools/gpu_kernel_bench.sh            (carry .whl: mujoco, mujoco-mjx, evosax, cp312)
+#
+#   a  rollout at batch 100, planar then pallas (the kernel's lowering and Triton compile
+#      are the unknown: its error text lands in results.jsonl)             T_A (default 100 s)
+#   b  rollout at 6800 and 27200 (planar and pallas)                        T_B (90 s)
+#   c  a real 100 x 60 s generation from the natural gait, sigma 0.02       T_C (70 s)
+#   d  a CoMan sweep generation, 5 speeds x 4 repeats x 100 x 60 s          T_D (80 s)
+#   e  rollout at 1 and 1600; the unrolled scan at 100 and 6800             T_E, T_E2 (40 s each)
+#
+# Files back: gpu.txt, results.jsonl, table.md, log.txt (stderr and stdout of every stage).
+# Kernel settings: JAXWALK_KERNEL="block=32,k=500,warps=1" (sim/kernel.py).
+set -u
+source "$(dirname "$0")/gpu_env.sh"
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
+python3 -c "import jax; print('jax', jax.__version__, jax.devices())" 2>&1 | tee -a "$out/gpu.txt"
+res="$out/results.jsonl"; log="$out/log.txt"
+quiet() { grep --line-buffered -v "import warp\|mujoco_warp\|Failed to import"; }
+stage() {   # stage NAME SECONDS ARGS...
+  local name=$1 secs=$2; shift 2
+  echo "== $name ($(date +%T), limit ${secs} s): $*" | tee -a "$log"
+  timeout "$secs" python3 bench/bench_kernel.py "$@" --json "$res" 2>&1 | quiet >> "$log"
+  echo "== $name done rc=${PIPESTATUS[0]} ($(date +%T))" | tee -a "$log"
+}
+stage a ${T_A:-100} rollout --engines planar,pallas --batches 100
+stage b ${T_B:-90} rollout --engines planar,pallas --batches 6800,27200
+stage c ${T_C:-70} generation --engines pallas,planar --popsize 100
+stage d ${T_D:-80} sweep --engines pallas,planar --popsize 100
+stage e ${T_E:-40} rollout --engines pallas,planar --batches 1,1600
+stage e2 ${T_E2:-40} rollout --engines unroll --batches 100,6800
+python3 bench/bench_kernel.py table "$res" > "$out/table.md" 2>> "$log"
+cat "$out/table.md"
+ls -la "$out"
