@@ -76,10 +76,9 @@ def rollout_stage(args):
   x = _natural(base_robot)
   for b in [int(v) for v in args.batches.split(",")]:
     for engine in args.engines.split(","):
-      robot = with_engine(base_robot, engine)
-      n = robot.steps(args.duration)
-
       def measure():
+        robot = with_engine(base_robot, engine)
+        n = robot.steps(args.duration)
         fn = rollout._simulate_fn(robot, n)
         params = jnp.asarray(np.tile(x[None], (b, 1)), jnp.float32)
         push = jnp.zeros((b,), jnp.float32)
@@ -106,12 +105,11 @@ def _generation(args, stage: str, runs_spec, engine: str):
   import jax
   from jaxwalk.search.optimizer import Optimizer, OptimizerConfig
   from jaxwalk.sim.robot import load_robot, with_engine
-  robot = with_engine(load_robot(args.robot), engine)
-  cfg = OptimizerConfig(robot=str(robot.cfg.folder), runs=runs_spec, popsize=args.popsize,
-                        duration=args.duration, sigma=args.sigma,
-                        init_params=tuple(float(v) for v in _natural(robot)))
-
   def measure():
+    robot = with_engine(load_robot(args.robot), engine)
+    cfg = OptimizerConfig(robot=str(robot.cfg.folder), runs=runs_spec, popsize=args.popsize,
+                          duration=args.duration, sigma=args.sigma,
+                          init_params=tuple(float(v) for v in _natural(robot)))
     opt = Optimizer(robot, cfg)
     state = opt.init()
     walls, steps = [], []
@@ -156,9 +154,11 @@ def table(path: str) -> str:
   if roll:
     engines = list(dict.fromkeys(r["engine"] for r in roll))
     batches = list(dict.fromkeys(r["batch"] for r in roll))
-    out += ["**rollout** (us per step, median of the timed runs; compile in brackets)", "",
-            "| batch | " + " | ".join(engines) + " | " + " | ".join(f"planar / {e}" for e in engines if e != "planar") + " |",
-            "|---:|" + "---:|" * (len(engines) + len([e for e in engines if e != "planar"]))]
+    others = [e for e in engines if e != "planar"]
+    out += ["**rollout** (us per step, median of the timed runs; compile in brackets; planar / "
+            "engine = speed-up)", "",
+            "| batch | " + " | ".join(engines + [f"planar / {e}" for e in others]) + " |",
+            "|---:|" + "---:|" * (len(engines) + len(others))]
     for b in batches:
       cell, us = [], {}
       for e in engines:
@@ -171,9 +171,8 @@ def table(path: str) -> str:
           us[e] = r["per_step_us"]
           flag = "" if r["walked_all"] else " (fell)"
           cell.append(f"{r['per_step_us']:.1f} [{r['compile_s']:.0f} s]{flag}")
-      ratios = [f"{us['planar'] / us[e]:.2f}x" if "planar" in us and e in us else "-"
-                for e in engines if e != "planar"]
-      out.append(f"| {b} | " + " | ".join(cell) + " | " + " | ".join(ratios) + " |")
+      ratios = [f"{us['planar'] / us[e]:.2f}x" if "planar" in us and e in us else "-" for e in others]
+      out.append(f"| {b} | " + " | ".join(cell + ratios) + " |")
     out.append("")
   for stage in ("generation", "sweep"):
     gen = [r for r in rows if r["stage"] == stage]

@@ -331,6 +331,9 @@ def physics_engine(engine: str) -> str:
 
 def with_engine(robot: Robot, engine: str) -> Robot:
   """The same robot stepped by another engine (a benchmark puts several side by side)."""
+  from jaxwalk.assembly.config import ENGINES
+  if engine not in ENGINES:
+    raise ValueError(f"unknown engine {engine!r} (one of {', '.join(ENGINES)})")
   if physics_engine(engine) != robot.physics.engine:
     raise ValueError(f"engine {engine!r} needs the {physics_engine(engine)} physics, the robot "
                      f"was built with {robot.physics.engine}")
