@@ -50,7 +50,7 @@ def _accelerations(engine, q, v, tau, cp):
   return (np.asarray(v1) - v) / PM.dt, np.asarray(q1), obs
 
 
-@pytest.mark.parametrize("engine", physics.ENGINES)
+@pytest.mark.parametrize("engine", physics.PHYSICS_ENGINES)
 @pytest.mark.parametrize("seed", [0, 1])
 def test_acceleration_matches_mujoco(engine, seed):
   q, v, tau = _random_state(seed)

@@ -34,7 +34,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from jaxwalk.assembly.config import ENGINES
+from jaxwalk.assembly.config import PHYSICS_ENGINES  # noqa: F401 (tests parametrize over it)
 from jaxwalk.model import contact
 from jaxwalk.sim import planar
 
@@ -92,8 +92,8 @@ def physics_model(mjcf_path, m: mujoco.MjModel, foot_bodies, sole_points, pelvis
   them (the sole points come from the foot bodies), and its kinematics would place every
   one of them each step.  Bodies, inertias and dofs are unchanged, so every index holds.
   """
-  if engine not in ENGINES:
-    raise ValueError(f"unknown physics engine {engine!r} (one of {', '.join(ENGINES)})")
+  if engine not in PHYSICS_ENGINES:
+    raise ValueError(f"unknown physics engine {engine!r} (one of {', '.join(PHYSICS_ENGINES)})")
   spec = mujoco.MjSpec.from_file(str(mjcf_path))
   for group in (spec.sites, spec.geoms, spec.cameras, spec.lights):
     for item in list(group):
