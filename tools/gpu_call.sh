@@ -5,13 +5,18 @@
 #   bash tools/gpu_call.sh SECONDS [STAGE,...]      (default stages: bench,kernel,jobs)
 #
 #   bench   bench/bench_rollout.py at batch 1, 100, 1600, 6800 (the planar engine), T_BENCH s
-#   kernel  bench/bench_kernel.py, if present: the one-kernel engines beside the planar one
-#           in the same process, T_KERNEL s
+#   kernel  issue 19: bench/bench_kernel.py, the one-kernel engine (pallas), the unrolled scan
+#           (unroll) and the XLA engine (planar) side by side in the same processes, in
+#           stages of value, each under its own limit (a kernel that fails to lower leaves its
+#           error text in kernel.jsonl):  a rollout at batch 100 (T_KA), b at 6800 and 27200
+#           (T_KB), c a real 100 x 60 s generation (T_KC), d a CoMan sweep generation 5 x 4 x
+#           100 x 60 s (T_KD), e batch 1 and 1600 (T_KE), f the unrolled scan at 100, 6800 (T_KF);
+#           KTREE=DIR runs them in another checkout (carried), e.g. a branch's tree
 #   jobs    every unfinished run of pending/jobs.txt side by side on the one card, each in
 #           its own process, until SECONDS after the call started (resumed where its folder
 #           pending/NAME already holds a run, else started with the line's options)
 #
-# What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt (+ kernel.json),
+# What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt, kernel.jsonl, kernel.md,
 # jobs.txt (every job's output), pending.tgz (every job's folder, packed every 30 s and at the
 # end, so a call cut short still brings back the latest checkpoints).  Unpack pending.tgz in
 # the repository root, prune each folder to its latest checkpoint and commit.
@@ -36,10 +41,21 @@ for st in "${want[@]}"; do
   case "$st" in
     bench)  timeout ${T_BENCH:-150} python3 bench/bench_rollout.py --batches ${BATCHES:-1,100,1600,6800} \
               --duration 3 --repeats 3 2>&1 | quiet | tee -a "$out/bench.txt" ;;
-    kernel) if [ -f bench/bench_kernel.py ]; then
-              timeout ${T_KERNEL:-200} python3 bench/bench_kernel.py --json "$out/kernel.json" 2>&1 \
-                | quiet | tee -a "$out/kernel.txt"
-            else echo "no bench/bench_kernel.py"; fi ;;
+    kernel) kb() {   # kb NAME SECONDS ARGS...
+              local name=$1 s=$2; shift 2
+              echo "== kernel $name ($(date +%T), limit $s s): $*" >> "$out/kernel.txt"
+              ( cd "${KTREE:-.}" && PYTHONPATH=/tmp/site:$PWD timeout "$s" python3 bench/bench_kernel.py "$@" \
+                  --json "$out/kernel.jsonl" ) 2>&1 | quiet >> "$out/kernel.txt"
+              echo "== kernel $name rc=${PIPESTATUS[0]} ($(date +%T))" | tee -a "$out/kernel.txt"; }
+            kb a ${T_KA:-100} rollout --engines planar,pallas --batches 100
+            kb b ${T_KB:-90} rollout --engines planar,pallas --batches 6800,27200
+            kb c ${T_KC:-70} generation --engines pallas,planar --popsize 100
+            kb d ${T_KD:-80} sweep --engines pallas,planar --popsize 100
+            kb e ${T_KE:-40} rollout --engines pallas,planar --batches 1,1600
+            kb f ${T_KF:-40} rollout --engines unroll --batches 100,6800
+            ( cd "${KTREE:-.}" && PYTHONPATH=/tmp/site:$PWD python3 bench/bench_kernel.py table "$out/kernel.jsonl" ) \
+              > "$out/kernel.md" 2>> "$out/kernel.txt"
+            cat "$out/kernel.md" ;;
     jobs)   ;;
     *)      echo "unknown stage $st"; exit 2 ;;
   esac
