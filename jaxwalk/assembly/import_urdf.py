@@ -146,7 +146,7 @@ sole_z = {fmt(-ankle_h)}
 {chr(10).join(pose)}
 
 [actuators]
-bemf_compensation = true
+bemf_compensation = false  # as the thesis (its 3.1.2); docs/MODELLING.md "Torques"
 
 {chr(10).join(types)}
 [actuators.joints]
