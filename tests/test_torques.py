@@ -112,3 +112,16 @@ def test_torque_variants_and_ratings():
   assert not honest.soft_on_joint and legacy.soft_on_joint
   # The no-load speed of type 4 at 48 V: 48 x 6.852 / 31.17 = 10.55 rad/s.
   assert honest.speed_limit[0] == pytest.approx(10.55, abs=0.01)
+
+
+def test_unknown_variant_is_one_line_of_error(tmp_path):
+  from typer.testing import CliRunner
+  from jaxwalk import cli
+  runner = CliRunner()
+  result = runner.invoke(cli.app, ["rollout", "--torques", "fair"])
+  assert result.exit_code == 2 and result.output.startswith("error: unknown torques variant 'fair'")
+  bad = tmp_path / "p.json"
+  bad.write_text('{"robot": "coman", "torques": 3, "params": {}}')
+  result = runner.invoke(cli.app, ["evaluate", str(bad)])
+  assert result.exit_code == 2 and "torques: must be a variant name" in result.output
+  assert "Traceback" not in result.output
