@@ -13,8 +13,8 @@ hundredth of how far the joints themselves move in these 2 s (checked below), so
 dynamics term shows while rounding does not.
 
 Cost: each engine compiles once per robot, about 40 s (planar) and 100 s (mjx) on this
-2-core CPU.  CoMan runs by default; JAXWALK_ENGINE_CHECK=1 runs all four robots (about
-9 minutes).
+2-core CPU.  CoMan runs by default; JAXWALK_ENGINE_CHECK=1 runs all four robots (5 min 4 s
+for the four on this 2-core CPU, 2026-12-17, all within the tolerance).
 """
 
 import dataclasses
