@@ -105,6 +105,7 @@ def robot_section(name: str, pushes: int) -> str:
   path = ROBOTS_DIR / name / "params" / "natural.json"
   robot = load_robot(name, torques=json.loads(path.read_text()).get("torques") if path.is_file() else None)
   lines = [f"## {name}", ""]
+  # (the robot is built in the torque variant its natural.json records)
   if not path.is_file():
     notes = ROBOTS_DIR / name / "params" / "README.md"
     o = R.rollout(robot, robot.space.gh10, duration=10.0)
@@ -129,7 +130,9 @@ def robot_section(name: str, pushes: int) -> str:
             f"({shipped.get('date')}); command: `{shipped['commands'][0]['command'] if shipped.get('commands') else '?'}`", "",
             "| | jaxwalk (robot) | jaxwalk (human scale) | thesis (robot) |", "|---|---:|---:|---:|",
             f"| speed [m/s] | {_f(m['average_speed'], 3)} | {_f(hs.get('average_speed'), 2)} | {t['speed']} |",
-            f"| cost of transport [J/(m kg)] | {_f(m['cost_of_transport'])} | | {t['cot']} |",
+            f"| cost of transport [J/(m kg)] ({R.COT_COUNTS}) | {_f(m['cost_of_transport'])} | | {t['cot']} |",
+            f"| electrical cost of transport [J/(m kg)] ({R.ECOT_COUNTS}) | "
+            f"{_f(m.get('electrical_cost_of_transport'))} | | |",
             f"| stride length [m] | {_f(data['stride_length']['mean'], 3)} | {_f(hs['stride_length'])} | {t['stride']} |",
             f"| stride period [s] | {_f(data['stride_period']['mean'], 3)} | {_f(hs['stride_period'])} | {t['period']} |",
             f"| distance in 60 s [m] | {_f(m['distance'])} | | |", ""]
@@ -150,7 +153,9 @@ def robot_section(name: str, pushes: int) -> str:
                  f"{knee[3]:.2f} rad.")
   lines.append(effort_line(effort))
   table = ev.evaluate(robot, x, pushes=pushes)
-  lines += ["", "Robustness (`jaxwalk evaluate`):", "", ev.table(table), ""]
+  lines += ["", "Robustness (`jaxwalk evaluate`):", "", ev.table(table), "",
+            f"Torques variant `{robot.torques.name}` (the params file's; docs/MODELLING.md "
+            "\"Torques\").  " + ev.joint_table(table[0]), ""]
   cot = m["cost_of_transport"]
   verdict = [f"{r['condition']} not survived" for r in table
              if not r["survived"] and (r["condition"].startswith(("flat", "push")) or "0.02 L_R" in r["condition"])]
