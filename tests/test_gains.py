@@ -46,7 +46,8 @@ def test_a_scaled_robot_gets_exactly_the_scaled_gains(tmp_path):
     assert big.gains[key] == pytest.approx(expect, rel=1e-12), key
   # ... and reach the controller: the initiation impedance and the soft limits.
   assert float(big.init.kp[0]) == pytest.approx(1500.0 * 1.04 * 1.55, rel=1e-6)
-  assert big.limit_damping == pytest.approx(50.0 * 1.04 * 1.55 * math.sqrt(1.04))
+  # The hardware stops (controller.toml [stops]: 40 Nm s/rad at the human scale).
+  assert big.limit_damping == pytest.approx(40.0 * 1.04 * 1.55 * math.sqrt(1.04))
 
 
 def test_an_override_replaces_one_entry_and_an_unknown_one_is_refused(tmp_path):
