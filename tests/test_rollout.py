@@ -7,6 +7,7 @@ import pytest
 from conftest import DURATION
 from jaxwalk.sim import rollout as R
 from jaxwalk.assembly.config import ConfigError
+from jaxwalk.sim.robot import load_robot
 
 
 def test_mid_parameters_survive_initiation_and_take_a_swing(coman):
@@ -16,10 +17,15 @@ def test_mid_parameters_survive_initiation_and_take_a_swing(coman):
   assert int(np.asarray(s.gait.swings[0]).sum()) >= 1          # and the state machine swung a leg
 
 
-def test_single_rollout_metrics_and_trajectory(coman):
+def test_single_rollout_metrics_and_trajectory():
+  # In the legacy torques: the initiation impedance (controller.toml [initiation]) was tuned
+  # with back-EMF compensation, and without it (the honest default) CoMan's SEAs and that
+  # impedance oscillate at about 6 Hz, so its feet chatter on the ground during initiation
+  # (docs/MODELLING.md "Torques"); the sampled foot force below would not average to the weight.
+  coman = load_robot("coman", torques="legacy")
   out = R.rollout(coman, coman.space.mid, duration=DURATION, record=True)
   tr = out.pop("trajectory")
-  assert set(out) == set(R.METRICS) | {"stops"}
+  assert set(out) == set(R.METRICS) | {"stops", "joints", "torques"}
   assert all(np.isfinite(v) for v in out.values() if isinstance(v, float))
   n = int(round(DURATION / coman.dt)) // R.RECORD_EVERY
   assert tr["qpos"].shape == (n, coman.mj_model.nq)
@@ -35,6 +41,11 @@ def test_single_rollout_metrics_and_trajectory(coman):
   # The per-muscle rates are the parts of that sum.
   assert tr["muscle_power"].shape == (n, 22)
   np.testing.assert_allclose(tr["muscle_power"].sum(axis=1), tr["metabolic_power"], rtol=1e-4)
+  # Every actuator draws power (never below 0: no regeneration) and the soft limits are logged
+  # per actuator (the trunk has none).
+  assert np.all(tr["electrical_power"] >= 0) and tr["electrical_power"][:alive].max() > 0
+  assert tr["soft_torque"].shape == (n, len(coman.actuators))
+  assert np.all(tr["soft_torque"][:, coman.actuators.index("trunk")] == 0)
 
 
 def test_batch_rows_are_independent_and_identical(coman):
