@@ -51,16 +51,20 @@ class SeaState(NamedTuple):
   omega_m: jax.Array    # [rad/s]
 
 
-def design_gains(J_m, k_over_R, bemf, K_s, D_s, bandwidth_hz, damping_ratio, compensate):
+def design_gains(J_m, k_over_R, K_s, D_s, bandwidth_hz, damping_ratio):
   """(kp, kd) giving the motor loop J s^2 + c s + K' natural frequency and damping ratio.
 
-  K' = K_s + (k/R) kp and c = D_s + (k/R) kd + (1 - compensate) k^2/R; gains never go
-  negative (a spring already stiffer than asked needs no position gain).
+  K' = K_s + (k/R) kp and c = D_s + (k/R) kd: the damping the loop gets is the controller's
+  and the spring's, on the motor's speed relative to the link.  The back-EMF's k^2/R is
+  left out of c whether it is compensated or not: it drags on the motor's absolute speed, so
+  it damps the loop only while the link is held, and a link that moves (an SEA under the
+  initiation impedance, a light segment between two SEAs) sees the motor-spring mode damped
+  by c alone (docs/MODELLING.md "Actuators", model.md section 8.3).  Gains never go negative
+  (a spring already stiffer than asked needs no position gain).
   """
   w = 2.0 * math.pi * bandwidth_hz
   kp = max(J_m * w * w - K_s, 0.0) / k_over_R
-  c_left = 2.0 * damping_ratio * w * J_m - D_s - (0.0 if compensate else bemf)
-  kd = max(c_left, 0.0) / k_over_R
+  kd = max(2.0 * damping_ratio * w * J_m - D_s, 0.0) / k_over_R
   return kp, kd
 
 

@@ -214,8 +214,8 @@ def _actuators(cfg: RobotConfig, acts: tuple, gains: dict, r: scaling.Ratios, tq
     if t.kind == "sea":
       band = gains["actuators." + ("arm" if kind in ARM_JOINTS else kind if kind == "trunk" else "leg")
                    + "_bandwidth"]
-      kp, kd = actuator.design_gains(t.J_m, t.k_over_R, t.bemf, t.K_s, t.D_s, band,
-                                     gains["actuators.damping_ratio"], compensate)
+      kp, kd = actuator.design_gains(t.J_m, t.k_over_R, t.K_s, t.D_s, band,
+                                     gains["actuators.damping_ratio"])
       for k, v in (("J_m", t.J_m), ("k_over_R", t.k_over_R), ("bemf", t.bemf), ("K_s", t.K_s),
                    ("D_s", t.D_s), ("kp", kp), ("kd", kd), ("compensate", comp), ("v_max", v_max)):
         sea[k].append(v)
