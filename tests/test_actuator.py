@@ -13,8 +13,9 @@ from jaxwalk.model import actuator
 J_M, K_R, BEMF, K_S, D_S = 0.1387, 6.175, 25.52, 395.46, 0.198
 
 
-def _params(bandwidth=30.0, zeta=0.7, compensate=True, v_max=1e9):
-  kp, kd = actuator.design_gains(J_M, K_R, BEMF, K_S, D_S, bandwidth, zeta, compensate)
+def _params(bandwidth=30.0, zeta=0.7, compensate=True, v_max=1e9, kd=None):
+  kp, kd_design = actuator.design_gains(J_M, K_R, K_S, D_S, bandwidth, zeta)
+  kd = kd_design if kd is None else kd
   a = lambda v: jnp.asarray([v], jnp.float32)
   return actuator.SeaParams(a(J_M), a(K_R), a(BEMF), a(K_S), a(D_S), a(kp), a(kd),
                             a(1.0 if compensate else 0.0), a(v_max)), kp, kd
@@ -32,9 +33,45 @@ def test_gain_design_places_the_motor_loop():
   w = 2 * math.pi * 30.0
   assert K_S + K_R * kp == pytest.approx(J_M * w * w, rel=1e-9)
   assert D_S + K_R * kd == pytest.approx(2 * 0.7 * w * J_M, rel=1e-9)
-  # Without compensation the back-EMF already damps: kd only adds what is missing.
+  # By hand: w = 188.50 rad/s, J w^2 = 0.1387 x 35531 = 4928.2, kp = (4928.2 - 395.46) / 6.175
+  # = 734.0 V/rad; 2 zeta w J = 1.4 x 188.50 x 0.1387 = 36.60, kd = (36.60 - 0.198) / 6.175
+  # = 5.896 V s/rad.  The back-EMF's 25.52 Nm s/rad is not subtracted, compensated or not.
+  assert kp == pytest.approx(734.0, abs=0.1) and kd == pytest.approx(5.896, abs=1e-3)
   _, _, kd_raw = _params(30.0, 0.7, False)
-  assert D_S + K_R * kd_raw + BEMF == pytest.approx(2 * 0.7 * w * J_M, rel=1e-9)
+  assert kd_raw == kd
+
+
+def _held_by_impedance(p, inertia, kp_out, kd_out, q0=0.01, seconds=1.0, dt=5e-4):
+  """|theta_l| over the last 0.1 s of a link of `inertia` on one SEA whose torque reference is
+  an impedance -kp_out theta_l - kd_out w_l (the initiation's law, initiation.leg_torques),
+  started q0 away from its pose with the spring unloaded."""
+  def step(c, _):
+    s, q, w = c
+    s, t = actuator.sea_step(s, -kp_out * q - kd_out * w, q, w, p, dt)
+    w = w + dt * t / inertia
+    q = q + dt * w
+    return (s, q, w), jnp.abs(q[0])
+  s0 = actuator.sea_init(jnp.asarray([q0]), jnp.zeros(1), p)
+  _, q = jax.lax.scan(step, (s0, jnp.asarray([q0]), jnp.zeros(1)), None, int(round(seconds / dt)))
+  return float(jnp.max(q[-int(round(0.1 / dt)):]))
+
+
+def test_uncompensated_sea_holds_a_light_link_under_the_initiation_impedance():
+  """CoMan's initiation chattered without back-EMF compensation (docs/MODELLING.md
+  "Actuators"): the design then counted k^2/R in the loop's damping, kd = (2 zeta w J_m -
+  D_s - k^2/R) / (k/R) = (36.60 - 0.198 - 25.52) / 6.175 = 1.762 V s/rad at 30 Hz.  But the
+  back-EMF drags on the motor's absolute speed: when the link moves it does not damp the
+  motor's motion against the link.  A 0.03 kg m^2 link (CoMan's thigh has 0.0265 kg m^2
+  about its centre of mass, figures.json; a mode of hip and knee turning opposite ways turns
+  it about there) under CoMan's initiation impedance (controller.toml 1500 Nm/rad and
+  70 Nm s/rad times its scale:
+  302.25 and 10.17) then grows from 0.01 rad; with kd = 5.896 it settles."""
+  old_kd = (2 * 0.7 * 2 * math.pi * 30.0 * J_M - D_S - BEMF) / K_R
+  assert old_kd == pytest.approx(1.762, abs=1e-3)
+  p_new, *_ = _params(compensate=False)
+  p_old, *_ = _params(compensate=False, kd=old_kd)
+  assert _held_by_impedance(p_new, 0.03, 302.25, 10.17) < 1e-4     # decayed 100-fold
+  assert _held_by_impedance(p_old, 0.03, 302.25, 10.17) > 0.01     # grew
 
 
 def test_torque_step_is_tracked_with_the_link_held():

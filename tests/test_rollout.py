@@ -18,11 +18,10 @@ def test_mid_parameters_survive_initiation_and_take_a_swing(coman):
 
 
 def test_single_rollout_metrics_and_trajectory():
-  # In the legacy torques: the initiation impedance (controller.toml [initiation]) was tuned
-  # with back-EMF compensation, and without it (the honest default) CoMan's SEAs and that
-  # impedance oscillate at about 6 Hz, so its feet chatter on the ground during initiation
-  # (docs/MODELLING.md "Torques"); the sampled foot force below would not average to the weight.
-  coman = load_robot("coman", torques="legacy")
+  # In the default (honest) torques: without back-EMF compensation CoMan's initiation
+  # chattered (foot force 0 to 6.2 body weights) until the SEA loop's damping left the
+  # back-EMF out (actuator.design_gains; docs/MODELLING.md "Actuators").
+  coman = load_robot("coman")
   out = R.rollout(coman, coman.space.mid, duration=DURATION, record=True)
   tr = out.pop("trajectory")
   assert set(out) == set(R.METRICS) | {"stops", "joints", "torques"}
@@ -34,9 +33,12 @@ def test_single_rollout_metrics_and_trajectory():
   assert np.all(np.diff(tr["time"][:alive]) > 0)
   # After a fall the trajectory is frozen at the last alive state.
   assert np.all(tr["qpos"][alive + 1:] == tr["qpos"][-1])
-  # During initiation the feet carry the robot's weight.
-  early = tr["foot_force"][50:150, :, 1].sum(axis=1)
-  assert early.mean() == pytest.approx(coman.weight, rel=0.05)
+  # During initiation the feet carry the robot's weight, M g, and stand still: every sample
+  # from 0.25 s to the end of initiation within 2% of it (with the back-EMF counted in the
+  # SEA loop's damping they ran from 0 to 6.2 M g).
+  t = tr["time"]
+  early = tr["foot_force"][(t > 0.25) & (t < coman.init.duration), :, 1].sum(axis=1)
+  assert np.all(np.abs(early / coman.weight - 1.0) < 0.02), (early.min(), early.max())
   assert np.all(tr["metabolic_power"] > 0)
   # The per-muscle rates are the parts of that sum.
   assert tr["muscle_power"].shape == (n, 22)

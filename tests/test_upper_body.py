@@ -15,13 +15,12 @@ from jaxwalk.sim.robot import load_robot
 
 @pytest.fixture(scope="module")
 def walk():
-  # In the legacy torques, which these gains were tuned in: without back-EMF compensation
-  # (the honest default) CoMan's SEAs and its initiation impedance oscillate at about 6 Hz
-  # (docs/MODELLING.md "Torques"), and the trunk's PD reference follows that, switching
-  # between its bounds 5.7 times a second (the arms still pass).  The compiled walk is the
+  # In the default (honest) torques.  (Before the SEA loop's damping left the back-EMF out,
+  # actuator.design_gains, CoMan's initiation chattered there and the trunk's reference
+  # followed it, switching between its bounds 5.7 times a second.)  The compiled walk is the
   # one tests/test_rollout.py uses.
-  legacy = load_robot("coman", torques="legacy")
-  out = R.rollout(legacy, legacy.space.gh10, duration=DURATION, record=True)
+  coman = load_robot("coman")
+  out = R.rollout(coman, coman.space.gh10, duration=DURATION, record=True)
   # GH10's values keep CoMan up through the 2 s initiation and its first steps (it falls
   # at about 2.8 s); only the samples before the fall are checked.
   assert out["time_walked"] >= 2.5
