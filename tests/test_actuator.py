@@ -58,7 +58,7 @@ def _held_by_impedance(p, inertia, kp_out, kd_out, q0=0.01, seconds=1.0, dt=5e-4
 
 def test_uncompensated_sea_holds_a_light_link_under_the_initiation_impedance():
   """CoMan's initiation chattered without back-EMF compensation (docs/MODELLING.md
-  "Actuators"): the design then counted k^2/R in the loop's damping, kd = (2 zeta w J_m -
+  "Torques"): the design then counted k^2/R in the loop's damping, kd = (2 zeta w J_m -
   D_s - k^2/R) / (k/R) = (36.60 - 0.198 - 25.52) / 6.175 = 1.762 V s/rad at 30 Hz.  But the
   back-EMF drags on the motor's absolute speed: when the link moves it does not damp the
   motor's motion against the link.  A 0.03 kg m^2 link (CoMan's thigh has 0.0265 kg m^2

@@ -20,7 +20,7 @@ def test_mid_parameters_survive_initiation_and_take_a_swing(coman):
 def test_single_rollout_metrics_and_trajectory():
   # In the default (honest) torques: without back-EMF compensation CoMan's initiation
   # chattered (foot force 0 to 6.2 body weights) until the SEA loop's damping left the
-  # back-EMF out (actuator.design_gains; docs/MODELLING.md "Actuators").
+  # back-EMF out (actuator.design_gains; docs/MODELLING.md "Torques").
   coman = load_robot("coman")
   out = R.rollout(coman, coman.space.mid, duration=DURATION, record=True)
   tr = out.pop("trajectory")

@@ -12,7 +12,8 @@ Low-level SEA controller (jaxwalk's design; the thesis's Fig. 3.4 is not reprodu
 motor tracks theta_l + T_ref/K_s, the angle at which the spring carries T_ref, with
   V = T_ref/(k/R) + kp (theta_l + T_ref/K_s - theta_m) + kd (w_l - w_m) [+ (k^2/R) w_m/(k/R)]
 i.e. a torque feedforward, a PD loop on the motor, and optionally back-EMF compensation.
-The gains place the motor's closed loop (load held) at a chosen bandwidth and damping.
+The gains place the motor's closed loop (load held) at a chosen bandwidth and damping, the
+damping from the controller and the spring alone (design_gains says why).
 Every controller's voltage saturates at the motor's supply voltage, and the joint's torque
 limit clips the reference before it (walker.py), as the hardware would.  The thesis did not
 compensate the back-EMF (its 3.1.2); robot.toml [actuators] bemf_compensation says whether
@@ -59,7 +60,7 @@ def design_gains(J_m, k_over_R, K_s, D_s, bandwidth_hz, damping_ratio):
   left out of c whether it is compensated or not: it drags on the motor's absolute speed, so
   it damps the loop only while the link is held, and a link that moves (an SEA under the
   initiation impedance, a light segment between two SEAs) sees the motor-spring mode damped
-  by c alone (docs/MODELLING.md "Actuators", model.md section 8.3).  Gains never go negative
+  by c alone (docs/MODELLING.md "Torques", model.md section 8.3).  Gains never go negative
   (a spring already stiffer than asked needs no position gain).
   """
   w = 2.0 * math.pi * bandwidth_hz
