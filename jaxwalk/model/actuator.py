@@ -12,7 +12,8 @@ Low-level SEA controller (jaxwalk's design; the thesis's Fig. 3.4 is not reprodu
 motor tracks theta_l + T_ref/K_s, the angle at which the spring carries T_ref, with
   V = T_ref/(k/R) + kp (theta_l + T_ref/K_s - theta_m) + kd (w_l - w_m) [+ (k^2/R) w_m/(k/R)]
 i.e. a torque feedforward, a PD loop on the motor, and optionally back-EMF compensation.
-The gains place the motor's closed loop (load held) at a chosen bandwidth and damping.
+The gains place the motor's closed loop (load held) at a chosen bandwidth and damping, the
+damping from the controller and the spring alone (design_gains says why).
 Every controller's voltage saturates at the motor's supply voltage, and the joint's torque
 limit clips the reference before it (walker.py), as the hardware would.  The thesis did not
 compensate the back-EMF (its 3.1.2); robot.toml [actuators] bemf_compensation says whether
@@ -51,16 +52,20 @@ class SeaState(NamedTuple):
   omega_m: jax.Array    # [rad/s]
 
 
-def design_gains(J_m, k_over_R, bemf, K_s, D_s, bandwidth_hz, damping_ratio, compensate):
+def design_gains(J_m, k_over_R, K_s, D_s, bandwidth_hz, damping_ratio):
   """(kp, kd) giving the motor loop J s^2 + c s + K' natural frequency and damping ratio.
 
-  K' = K_s + (k/R) kp and c = D_s + (k/R) kd + (1 - compensate) k^2/R; gains never go
-  negative (a spring already stiffer than asked needs no position gain).
+  K' = K_s + (k/R) kp and c = D_s + (k/R) kd: the damping the loop gets is the controller's
+  and the spring's, on the motor's speed relative to the link.  The back-EMF's k^2/R is
+  left out of c whether it is compensated or not: it drags on the motor's absolute speed, so
+  it damps the loop only while the link is held, and a link that moves (an SEA under the
+  initiation impedance, a light segment between two SEAs) sees the motor-spring mode damped
+  by c alone (docs/MODELLING.md "Torques", model.md section 8.3).  Gains never go negative
+  (a spring already stiffer than asked needs no position gain).
   """
   w = 2.0 * math.pi * bandwidth_hz
   kp = max(J_m * w * w - K_s, 0.0) / k_over_R
-  c_left = 2.0 * damping_ratio * w * J_m - D_s - (0.0 if compensate else bemf)
-  kd = max(c_left, 0.0) / k_over_R
+  kd = max(2.0 * damping_ratio * w * J_m - D_s, 0.0) / k_over_R
   return kp, kd
 
 
