@@ -140,9 +140,9 @@ class _Bodies(NamedTuple):
   engine_state: object
 
 
-def _planar_bodies(pm: PhysicsModel, qpos, qvel) -> _Bodies:
+def _planar_bodies(pm: PhysicsModel, qpos, qvel, zero) -> _Bodies:
   pl = pm.planar
-  kin = planar.kinematics(pl, [qpos[i] for i in range(qpos.shape[0])])
+  kin = planar.kinematics(pl, [qpos[i] for i in range(qpos.shape[0])], zero)
   vel = planar.velocities(pl, kin, [qvel[i] for i in range(qvel.shape[0])])
   (cx, cz), (vx, vz) = planar.com(pl, kin, vel[0])
   zero = jnp.zeros_like(cx)
@@ -161,7 +161,7 @@ class _MjxState(NamedTuple):
   foot_jac: tuple         # per foot {dof: (dvx, dvz, dwy)} of the foot body's origin
 
 
-def _mjx_bodies(pm: PhysicsModel, qpos, qvel) -> _Bodies:
+def _mjx_bodies(pm: PhysicsModel, qpos, qvel, zero=None) -> _Bodies:
   m = pm.mjx_model
   d = pm.data_template.replace(qpos=qpos, qvel=qvel)
   for fn in (mjx.kinematics, mjx.com_pos, mjx.crb, mjx.com_vel, mjx.rne):
@@ -216,11 +216,15 @@ def _foot_damping(rx, rz, cx, cz):
 
 
 def observe(pm: PhysicsModel, qpos, qvel, cstate: contact.ContactState, ground_h_fn,
-            cp: contact.ContactParams):
-  """Kinematics and contact forces at (qpos, qvel).  Returns (Observation, next ContactState)."""
-  bodies = (_planar_bodies if pm.engine == "planar" else _mjx_bodies)(pm, qpos, qvel)
+            cp: contact.ContactParams, zero=None):
+  """Kinematics and contact forces at (qpos, qvel).  Returns (Observation, next ContactState).
+
+  zero: planar.fence's offset, an int32 0 XLA cannot see through; one shared by the batch
+  (from the step counter) keeps every fence a plain store under vmap, None takes one per
+  walk from qpos (the reference layout, a scatter per fence)."""
+  zero = planar.runtime_zero(qpos[0]) if zero is None else zero
+  bodies = (_planar_bodies if pm.engine == "planar" else _mjx_bodies)(pm, qpos, qvel, zero)
   n_pts = pm.sole_points.shape[1]
-  zero = jnp.isnan(qpos[0]).astype(jnp.int32)     # 0 at run time, for planar.fence
   px, pz, vx, vz, rxs, rzs = ([], [], [], [], [], [])
   for f in range(2):
     tvx, tvz, twy = bodies.foot_twist[f]
@@ -297,7 +301,7 @@ def tree_solve(parent, entries: dict, rhs: list):
   return x
 
 
-def _mjx_accelerations(pm: PhysicsModel, obs: Observation, qfrc_joint):
+def _mjx_accelerations(pm: PhysicsModel, obs: Observation, qfrc_joint, zero=None):
   """MJX's M and bias, the contact through the foot Jacobians, one tree-sparse solve."""
   st = obs.engine_state
   nv = len(pm.dof_parent)
@@ -314,7 +318,7 @@ def _mjx_accelerations(pm: PhysicsModel, obs: Observation, qfrc_joint):
   return tree_solve(pm.dof_parent, entries, rhs)
 
 
-def _planar_accelerations(pm: PhysicsModel, obs: Observation, qfrc_joint):
+def _planar_accelerations(pm: PhysicsModel, obs: Observation, qfrc_joint, zero):
   """The articulated-body algorithm with each foot's contact as an external force and its
   damping as an extra inertia dt K_f (planar.py)."""
   kin, vel = obs.engine_state
@@ -324,15 +328,16 @@ def _planar_accelerations(pm: PhysicsModel, obs: Observation, qfrc_joint):
     f_ext[link], extra[link] = planar.fence(
         (planar.transpose_mul(T, tuple(obs.wrench[f, i] for i in range(3))),
          tuple(pm.dt * k for k in planar.congruence(T, obs.damping[f]))),
-        jnp.isnan(qfrc_joint[0]).astype(jnp.int32), "contact" in planar.fences())
+        zero, "contact" in planar.fences())
   return planar.forward_dynamics(pm.planar, kin, vel, [qfrc_joint[i] for i in range(qfrc_joint.shape[0])],
-                                 f_ext, extra)
+                                 f_ext, extra, zero)
 
 
-def integrate(pm: PhysicsModel, obs: Observation, qpos, qvel, qfrc_joint):
-  """Advance (qpos, qvel) one step with joint torques qfrc_joint (nv,)."""
+def integrate(pm: PhysicsModel, obs: Observation, qpos, qvel, qfrc_joint, zero=None):
+  """Advance (qpos, qvel) one step with joint torques qfrc_joint (nv,); zero as in observe."""
   solve = _planar_accelerations if pm.engine == "planar" else _mjx_accelerations
-  qacc = jnp.stack(solve(pm, obs, qfrc_joint))
+  zero = planar.runtime_zero(qfrc_joint[0]) if zero is None else zero
+  qacc = jnp.stack(solve(pm, obs, qfrc_joint, zero))
   qvel = qvel + pm.dt * qacc
   qpos = qpos + pm.dt * qvel   # every joint is a hinge or slide: no quaternions
   return qpos, qvel

@@ -73,6 +73,11 @@ def fence(tree, zero, enabled=True):
   dynamic-update-slice at an offset XLA cannot know (`zero` is 0 at run time) can only be
   the root of its own fusion: the values are written once and read back.  Groups stay at
   FENCE_GROUP values, because XLA CPU splits a longer stack into one fusion per operand.
+
+  `zero` shared by a batch (derived from the step counter, unbatched under vmap) keeps
+  the fence a dynamic-update-slice of rows, one per value, each row the batch's walks
+  side by side (_fence_group's batching rule); a `zero` that differs per walk (isnan of
+  the walk's own state, the reference layout) makes XLA emit one scatter per fence.
   """
   if not enabled:
     return tree
@@ -81,11 +86,34 @@ def fence(tree, zero, enabled=True):
   out = list(leaves)
   for start in range(0, len(idx), FENCE_GROUP):
     part = idx[start:start + FENCE_GROUP]
-    flat = jnp.stack([leaves[i].astype(jnp.float32) for i in part])
-    buf = jax.lax.dynamic_update_slice(jnp.zeros((len(part) + 1,), flat.dtype), flat, (zero,))
-    for n, i in enumerate(part):
-      out[i] = buf[n]
+    for i, v in zip(part, _fence_group(zero, *[leaves[i].astype(jnp.float32) for i in part])):
+      out[i] = v
   return jax.tree_util.tree_unflatten(treedef, out)
+
+
+def _fence_plain(zero, *vals):
+  flat = jnp.stack(vals)
+  buf = jax.lax.dynamic_update_slice(jnp.zeros((len(vals) + 1,) + flat.shape[1:], flat.dtype), flat,
+                                     (zero,) + (0,) * (flat.ndim - 1))
+  return tuple(buf[n] for n in range(len(vals)))
+
+
+@jax.custom_batching.custom_vmap
+def _fence_group(zero, *vals):
+  return _fence_plain(zero, *vals)
+
+
+@_fence_group.def_vmap
+def _fence_group_batched(axis_size, in_batched, zero, *vals):
+  z_batched, v_batched = in_batched[0], in_batched[1:]
+  if z_batched:
+    # One offset per walk: the plain fence under vmap (a scatter), as the reference has it.
+    out = jax.vmap(_fence_plain, in_axes=(0,) + tuple(0 if b else None for b in v_batched),
+                   axis_size=axis_size)(zero, *vals)
+    return out, (True,) * len(vals)
+  # One offset for the batch: rows (n + 1, B, ...), the walks contiguous in each row.
+  vals = [v if b else jnp.broadcast_to(v, (axis_size,) + jnp.shape(v)) for v, b in zip(vals, v_batched)]
+  return _fence_plain(zero, *vals), (True,) * len(vals)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -186,11 +214,18 @@ class Kinematics(NamedTuple):
   S: list                 # per dof, its motion subspace (w, vx, vz) at the world origin
 
 
-def kinematics(pm: PlanarModel, q) -> Kinematics:
-  """Body poses and joint axes, joint by joint as mjx.smooth.kinematics does."""
+def runtime_zero(x):
+  """int32 0 that XLA cannot see is 0, from a value of this walk (per walk under vmap)."""
+  return jnp.isnan(x).astype(jnp.int32)
+
+
+def kinematics(pm: PlanarModel, q, zero=None) -> Kinematics:
+  """Body poses and joint axes, joint by joint as mjx.smooth.kinematics does.
+
+  zero: fence()'s offset; None takes one per walk from q (the reference layout)."""
   nb = len(pm.bodies)
   zero_f = jnp.zeros_like(q[0])
-  zero = jnp.isnan(q[0]).astype(jnp.int32)     # 0 at run time, for fence()
+  zero = runtime_zero(q[0]) if zero is None else zero
   active = fences()
   x, z, ang = [zero_f] * nb, [zero_f] * nb, [zero_f] * nb
   cos, sin = [zero_f + 1.0] * nb, [zero_f] * nb
@@ -298,13 +333,13 @@ def link_velocity(v, px, pz):
   return v[1] + v[0] * pz, v[2] - v[0] * px, v[0]
 
 
-def forward_dynamics(pm: PlanarModel, kin: Kinematics, vel, tau, f_ext: dict, extra: dict):
+def forward_dynamics(pm: PlanarModel, kin: Kinematics, vel, tau, f_ext: dict, extra: dict, fence_zero=None):
   """qdd (list) for joint forces tau, external forces f_ext {dof link: (n, Fx, Fz) at O}
   and extra inertias extra {dof link: symmetric 3x3 at O} (see the module docstring)."""
   v, c, b = vel
   n = len(pm.dofs)
   zero = jnp.zeros_like(tau[0])
-  zero_i = jnp.isnan(tau[0]).astype(jnp.int32)    # 0 at run time, for fence()
+  zero_i = runtime_zero(tau[0]) if fence_zero is None else fence_zero    # fence()'s offset
   active = fences()
   IA, pA = [None] * n, [None] * n
   for k, dof in enumerate(pm.dofs):

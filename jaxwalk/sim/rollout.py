@@ -11,6 +11,7 @@ cost_of_transport [J/(m kg)], fitness, stage, steps, fell.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import NamedTuple
 
@@ -80,7 +81,7 @@ def _initial_states(robot: Robot, params, push):
 
 def _chunk(robot: Robot, n_steps: int, state, p, ground: Ground, k0):
   """CHUNK steps of one walk from step k0 (a walk that has ended stays frozen)."""
-  body = lambda s, k: (walker.step(robot, p, s, ground, k, n_steps)[0], None)
+  body = lambda s, k: (walker.step(robot, p, s, ground, k, n_steps, shared_fences=False)[0], None)
   return jax.lax.scan(body, state, k0 + jnp.arange(CHUNK, dtype=jnp.int32))[0]
 
 
@@ -89,23 +90,69 @@ def _ground_axis(ground: Ground):
   return 0 if jnp.ndim(ground.height) == 1 else None
 
 
+# How a batch is laid out in the compiled step (the physics is the same in all three):
+#   "reference"  today's step before issue 18, kept for the tests: the batch vmapped around
+#                the scan (walks on the first axis), fences offset per walk, robot constants
+#                passed in as arrays;
+#   "lanes"      the batch vmapped inside the scan with the walks on the LAST axis, so every
+#                per-walk scalar of the step is one contiguous row of B values; fences
+#                offset by the step counter (shared); robot constants folded at trace time;
+#   "single"     B == 1: the step unbatched (no batch axis at all), otherwise as "lanes".
+# "auto" (the default) takes "single" at B == 1 and "lanes" above (bench/bench_rollout.py).
+LAYOUTS = ("auto", "lanes", "single", "reference")
+
+
+def _layout(layout: str, batch: int) -> str:
+  if layout not in LAYOUTS:
+    raise ValueError(f"unknown layout {layout!r} (one of {', '.join(LAYOUTS)})")
+  if layout == "auto":
+    return "single" if batch == 1 else "lanes"
+  return layout
+
+
+def _as_constant(a):
+  return np.asarray(a) if isinstance(a, jax.Array) else a
+
+
+def folded(robot: Robot) -> Robot:
+  """The robot with its model constants as numpy arrays, so XLA folds them into the step
+  (closed-over jax arrays reach the compiled step as run-time operands)."""
+  fields = ("muscles", "geometry", "sea", "dc", "init")
+  return dataclasses.replace(robot, **{f: jax.tree_util.tree_map(_as_constant, getattr(robot, f))
+                                       for f in fields})
+
+
+# Batch axis of each WalkerState field in the "lanes" layout.  The joint state is read
+# one dof at a time (q[k]), so its walks go last: each q[k] is one contiguous row.  The
+# other vectors (muscles, SEAs, contact points, the delay line, counters) are built and
+# read whole by elementwise code, which XLA emits walks-first, so they stay on the first
+# axis: a carry on the last axis would cost a transpose of it every step (the delay line's
+# alone was a quarter of the step).
+_LANE_AXES = walker.WalkerState(*[(-1 if f in ("qpos", "qvel") else 0) for f in walker.WalkerState._fields])
+
+
+def _to_lanes(states):
+  return states._replace(qpos=states.qpos.T, qvel=states.qvel.T)
+
+
 @functools.lru_cache(maxsize=None)
-def _simulate_fn(robot: Robot, n_steps: int):
+def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto"):
   """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
 
-  `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.
+  `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.  The
+  states come back with the walks on the first axis whatever the layout.
   """
   n_chunks = -(-n_steps // CHUNK)
 
-  def run(params, ground: Ground, push):
+  def cond(c):
+    states, i = c
+    return (i < n_chunks) & jnp.any(states.alive)
+
+  def run_reference(params, ground: Ground, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
     chunk = lambda state, p, g, k0: _chunk(robot, n_steps, state, p, g, k0)
     g_axis = _ground_axis(ground)
-
-    def cond(c):
-      states, i = c
-      return (i < n_chunks) & jnp.any(states.alive)
 
     def loop(c):
       states, i = c
@@ -114,6 +161,35 @@ def _simulate_fn(robot: Robot, n_steps: int):
 
     states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     return states
+
+  def run(params, ground: Ground, push):
+    kind = _layout(layout, params.shape[0])
+    if kind == "reference":
+      return run_reference(params, ground, push)
+    rp = as_reflex_params(params)
+    states = _initial_states(robot, rp, push)
+    fr = folded(robot)
+    g_axis = _ground_axis(ground)
+    step = lambda s, p, g, k: walker.step(fr, p, s, g, k, n_steps)[0]
+    if kind == "single":
+      squeeze = lambda t: jax.tree_util.tree_map(lambda a: a[0], t)
+      states, rp = squeeze((states, rp))
+      ground = ground if g_axis is None else squeeze(ground)
+    else:
+      # The step index is shared by the batch (in_axes None): see walker.step.
+      step = jax.vmap(step, in_axes=(_LANE_AXES, 0, g_axis, None), out_axes=_LANE_AXES)
+      states = _to_lanes(states)
+
+    def loop(c):
+      states, i = c
+      body = lambda s, k: (step(s, rp, ground, k), None)
+      ks = i * CHUNK + jnp.arange(CHUNK, dtype=jnp.int32)
+      return jax.lax.scan(body, states, ks)[0], i + 1
+
+    states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
+    if kind == "single":
+      return jax.tree_util.tree_map(lambda a: a[None], states)
+    return _to_lanes(states)
 
   return jax.jit(run)
 
@@ -156,14 +232,16 @@ def _check_duration(robot: Robot, duration: float):
 
 
 def simulate(robot, params, *, duration: float = 60.0, key=None,
-             ground: Ground | None = None) -> walker.WalkerState:
-  """Final WalkerStates of B walks (params (B, 20)), for callers that need more than metrics."""
+             ground: Ground | None = None, layout: str = "auto") -> walker.WalkerState:
+  """Final WalkerStates of B walks (params (B, 20)), for callers that need more than metrics.
+
+  layout: how the batch is laid out in the compiled step (LAYOUTS; the same walks)."""
   robot = _as_robot(robot)
   _check_duration(robot, duration)
   params = jnp.asarray(params, jnp.float32)
   ground = flat_ground() if ground is None else ground
-  return _simulate_fn(robot, robot.steps(duration))(params, ground,
-                                                    _pushes(robot, params.shape[0], key))
+  return _simulate_fn(robot, robot.steps(duration), layout)(params, ground,
+                                                            _pushes(robot, params.shape[0], key))
 
 
 def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
