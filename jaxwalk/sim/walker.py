@@ -200,25 +200,30 @@ def _split_leg(sample):
 
 
 def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Ground, k,
-         n_steps: int):
+         n_steps: int, shared_fences: bool = True):
   """Advance one step; k is the index of this step (int32, shared by the batch).
 
-  Returns (next state, StepInfo).
+  shared_fences: the physics' fences take their offset from k, one for the batch (False:
+  one per walk, the reference layout).  Returns (next state, StepInfo).
   """
   dt = robot.dt
   pm = robot.physics
   k = jnp.asarray(k, jnp.int32)
+  zero = (k < 0).astype(jnp.int32) if shared_fences else None   # planar.fence's offset
   shift = s.x_shift.astype(jnp.float32) * RECENTER
   ground_fn = lambda x: contact.ground_height(x + shift, ground)
-  obs, cstate = physics.observe(pm, s.qpos, s.qvel, s.contact, ground_fn, robot.contact)
+  obs, cstate = physics.observe(pm, s.qpos, s.qvel, s.contact, ground_fn, robot.contact, zero)
   t = k.astype(jnp.float32) * dt
 
   # Muscles at the current state, sensors into the delay line.
   phi, l_mtu = _muscle_lengths(robot, s.qpos)
   out = muscle.output(s.muscle, l_mtu, robot.muscles, robot.hill)
   sample = _sensor_sample(robot, s.qpos, s.qvel, s.muscle, l_mtu, obs.foot_load, out)
-  delayed = delay.read(s.delay, robot.delays, k)   # every delay is >= 1 step
+  # Written first, then read: every delay is >= 1 step, so the reads never see this step's
+  # slot, and with the old buffer's only reader the write, XLA updates the line in place
+  # (read first, it copied the whole buffer twice per step: a fifth of the step on the CPU).
   line = delay.push(s.delay, sample, k)
+  delayed = delay.read(line, robot.delays, k)
 
   # Gait state from this step's loads and ankle angles.
   ankles = s.qpos[np.array([robot.dof["ankle_L"], robot.dof["ankle_R"]])]
@@ -305,7 +310,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
     t_act = t_act.at[robot.muscle_act].add(t_soft)
     t_passive = t_limit + soft_act
   qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
-  qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
+  qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc, zero)
 
   # Energy (after initiation), falling, bookkeeping.
   muscle_power = energy.metabolic_rate(stim, s.muscle.act, s.muscle.l_ce / robot.muscles.l_opt,
