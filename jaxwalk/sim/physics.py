@@ -239,8 +239,13 @@ def observe(pm: PhysicsModel, qpos, qvel, cstate: contact.ContactState, ground_h
     vx.append(jnp.stack([tvx + twy * r for r in rz]))
     vz.append(jnp.stack([tvz - twy * r for r in rx]))
   px, pz, vx, vz = (jnp.stack(a) for a in (px, pz, vx, vz))      # (2, P)
-  h = ground_h_fn(px)
+  # Fenced on both sides: every consumer of a contact force (wrench, damping, the next
+  # state, the freeze) otherwise recomputed the sole points, the ground and the force law.
+  fenced = "contact" in planar.fences()
+  px, pz, vx, vz, h = planar.fence((px, pz, vx, vz, ground_h_fn(px)), zero, fenced)
   cstate, forces = contact.step(cstate, px, pz, vx, vz, h, cp)
+  forces, anchor = planar.fence((forces, cstate.anchor), zero, fenced)
+  cstate = cstate._replace(anchor=anchor)
   wrench, damping = [], []
   for f in range(2):
     fx = [forces.fx[f, p] for p in range(n_pts)]
