@@ -50,7 +50,7 @@ _TINY = 1e-9   # floor of a pivot D (positive for a positive definite system)
 # a GPU, whose fusion already avoids the recomputation (67 instead of 284 us per step at
 # batch 100 on an H200, BENCHMARKS.md), so they are on for the CPU backend only.
 # JAXWALK_FENCES="kinematics,contact,pass2" (or "") overrides the choice.
-CPU_FENCES = ("kinematics", "contact", "pass2")
+CPU_FENCES = ("kinematics", "contact", "pass2", "muscles")   # muscles: walker.py, shared offset only
 
 
 def fences() -> frozenset:

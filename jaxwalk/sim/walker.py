@@ -37,6 +37,7 @@ from jaxwalk.model import initiation
 from jaxwalk.model import joint_log
 from jaxwalk.model import muscle
 from jaxwalk.sim import physics
+from jaxwalk.sim import planar
 from jaxwalk.model import reflex
 from jaxwalk.model import upper_body
 from jaxwalk.model.geometry import LEG_MUSCLES
@@ -224,6 +225,9 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   # Muscles at the current state, sensors into the delay line.
   phi, l_mtu = _muscle_lengths(robot, s.qpos)
   out = muscle.output(s.muscle, l_mtu, robot.muscles, robot.hill)
+  # Fenced (planar.fence): the sensors, the torques, the next muscle state and the energy
+  # each read these, and XLA recomputed the whole Hill model in every one of them.
+  out = planar.fence(out, zero, shared_fences and "muscles" in planar.fences())
   sample = _sensor_sample(robot, s.qpos, s.qvel, s.muscle, l_mtu, obs.foot_load, out)
   # Written first, then read: every delay is >= 1 step, so the reads never see this step's
   # slot, and with the old buffer's only reader the write, XLA updates the line in place
