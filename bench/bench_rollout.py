@@ -60,6 +60,8 @@ def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: b
   walked = int(np.min(np.asarray(states.steps_alive)))
   info = {"first": first, "steps": n_steps, "min_steps_walked": walked, "dt": robot.dt,
           "jax": jax.__version__, "device": _device(jax)}
+  if hasattr(rollout, "_layout"):   # trees from issue 18 on pick a layout per batch size
+    info["layout"] = rollout._layout("auto", batch)
   if breakdown:
     sys.path.insert(0, str(HERE))
     import profile_step
@@ -132,12 +134,12 @@ def _worktree(rev: str) -> pathlib.Path:
 
 
 def _table(title: str, rows: list[dict]) -> list[str]:
-  out = [f"{title}", "", "| batch | compile [s] | per step [us] | simulated s per s | 60 s generation [s] |",
-         "|---:|---:|---:|---:|---:|"]
+  out = [f"{title}", "", "| batch | compile [s] | per step [us] | per walk-step [us] | simulated s per s | "
+         "60 s generation [s] |", "|---:|---:|---:|---:|---:|---:|"]
   for r in rows:
     flag = "" if r["walked_all"] else " (some fell early)"
-    out.append(f"| {r['batch']} | {r['compile']:.1f} | {r['per_step_us']:.1f} | {r['realtime']:.1f} | "
-               f"{r['generation_60s']:.1f}{flag} |")
+    out.append(f"| {r['batch']} | {r['compile']:.1f} | {r['per_step_us']:.1f} | "
+               f"{r['per_step_us'] / r['batch']:.2f} | {r['realtime']:.1f} | {r['generation_60s']:.1f}{flag} |")
   return out
 
 
@@ -182,7 +184,7 @@ def main(argv=None):
         child.run()
     for name, child in children.items():
       child.close()
-      rows[name].append(child.row(b))
+      rows[name].append(dict(child.row(b), layout=child.info.get("layout", "-")))
       r = rows[name][-1]
       print(f"batch {b} {name}: {r['per_step_us']:.1f} us/step, spread {100 * r['spread']:.0f}%",
             file=sys.stderr, flush=True)
@@ -201,6 +203,8 @@ def main(argv=None):
     for new_r, old_r in zip(rows["current"], rows[old]):
       lines.append(f"| {new_r['batch']} | {new_r['realtime'] / old_r['realtime']:.2f}x | "
                    f"{new_r['compile'] / max(old_r['compile'], 1e-9):.2f} |")
+    layouts = [f"{r['batch']}: {r.get('layout', '?')}" for r in rows["current"]]
+    lines += ["", "current tree's layout per batch (rollout._layout): " + ", ".join(layouts)]
     lines.append("")
   if breakdowns:
     names = list(breakdowns)

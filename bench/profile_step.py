@@ -50,8 +50,14 @@ _SOLVE_FUNCTIONS = ("integrate", "solve", "system_entries", "_accelerations", "f
 
 def _piece(stack) -> str | None:
   """The piece of the innermost jaxwalk or MJX frame of `stack` [(file, function), ...]."""
+  # planar.fence's frames belong to whoever fences: skip them.
+  stack = [(p, f) for p, f in stack if not (p.endswith("planar.py") and "fence" in f)]
   for path, function in stack:
     stem = os.path.splitext(os.path.basename(path))[0]
+    if stem == "walker" and function == "_muscle_outputs":
+      return "muscles"
+    if stem == "physics" and function == "_contact_forces":
+      return "contact"
     if "/mjx/" in path or stem in ("physics", "planar"):
       functions = [f for p, f in stack if "/mjx/" in p or os.path.basename(p) in ("physics.py", "planar.py")]
       if any(k in f for f in functions for k in _SOLVE_FUNCTIONS):

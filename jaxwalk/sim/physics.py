@@ -215,6 +215,13 @@ def _foot_damping(rx, rz, cx, cz):
           _sum([c * z * z for c, z in zip(cx, rz)]) + _sum([c * x * x for c, x in zip(cz, rx)]))
 
 
+def _contact_forces(cstate, px, pz, vx, vz, h, cp, zero, fenced):
+  """contact.step with its forces and anchors fenced."""
+  cstate, forces = contact.step(cstate, px, pz, vx, vz, h, cp)
+  forces, anchor = planar.fence((forces, cstate.anchor), zero, fenced)
+  return cstate._replace(anchor=anchor), forces
+
+
 def observe(pm: PhysicsModel, qpos, qvel, cstate: contact.ContactState, ground_h_fn,
             cp: contact.ContactParams, zero=None):
   """Kinematics and contact forces at (qpos, qvel).  Returns (Observation, next ContactState).
@@ -243,9 +250,7 @@ def observe(pm: PhysicsModel, qpos, qvel, cstate: contact.ContactState, ground_h
   # state, the freeze) otherwise recomputed the sole points, the ground and the force law.
   fenced = "contact" in planar.fences()
   px, pz, vx, vz, h = planar.fence((px, pz, vx, vz, ground_h_fn(px)), zero, fenced)
-  cstate, forces = contact.step(cstate, px, pz, vx, vz, h, cp)
-  forces, anchor = planar.fence((forces, cstate.anchor), zero, fenced)
-  cstate = cstate._replace(anchor=anchor)
+  cstate, forces = _contact_forces(cstate, px, pz, vx, vz, h, cp, zero, fenced)
   wrench, damping = [], []
   for f in range(2):
     fx = [forces.fx[f, p] for p in range(n_pts)]

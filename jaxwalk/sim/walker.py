@@ -195,6 +195,14 @@ def _actuate(robot, sea_state, torque_ref, q_act, qd_act):
   return sea_state, jax.tree_util.tree_map(cat, *parts)
 
 
+def _muscle_outputs(robot, mstate, l_mtu, zero):
+  """muscle.output, fenced (planar.fence) where the fences' offset is shared (zero given):
+  the sensors, the torques, the next muscle state and the energy each read these, and XLA
+  recomputed the whole Hill model in every one of them."""
+  out = muscle.output(mstate, l_mtu, robot.muscles, robot.hill)
+  return planar.fence(out, zero, zero is not None and "muscles" in planar.fences())
+
+
 def _total(x):
   """Sum of a short vector by explicit adds: one fused loop over the batch, where XLA CPU
   makes jnp.sum a reduction of its own that recomputes its whole producer chain."""
@@ -224,10 +232,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
 
   # Muscles at the current state, sensors into the delay line.
   phi, l_mtu = _muscle_lengths(robot, s.qpos)
-  out = muscle.output(s.muscle, l_mtu, robot.muscles, robot.hill)
-  # Fenced (planar.fence): the sensors, the torques, the next muscle state and the energy
-  # each read these, and XLA recomputed the whole Hill model in every one of them.
-  out = planar.fence(out, zero, shared_fences and "muscles" in planar.fences())
+  out = _muscle_outputs(robot, s.muscle, l_mtu, zero)
   sample = _sensor_sample(robot, s.qpos, s.qvel, s.muscle, l_mtu, obs.foot_load, out)
   # Written first, then read: every delay is >= 1 step, so the reads never see this step's
   # slot, and with the old buffer's only reader the write, XLA updates the line in place
