@@ -216,8 +216,12 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto"):
 
 @functools.lru_cache(maxsize=None)
 def _record_fn(robot: Robot, n_steps: int, every: int):
-  """jit(params (B, 20), ground, push (B,)) -> (final states, StepInfo every `every` steps)."""
+  """jit(params (B, 20), ground, push (B,)) -> (final states, StepInfo every `every` steps).
+
+  The step as _simulate_fn's "single" layout has it (constants folded, fences offset by
+  the step counter), walk by walk, so a recorded walk is the walk rollout() reports."""
   n_frames = -(-n_steps // every)
+  fr = folded(robot)
 
   def run(params, ground: Ground, push):
     rp = as_reflex_params(params)
@@ -225,11 +229,14 @@ def _record_fn(robot: Robot, n_steps: int, every: int):
 
     def one(state, p):
       def frame(s, k0):
-        inner = lambda s2, k: walker.step(robot, p, s2, ground, k, n_steps)
+        inner = lambda s2, k: walker.step(fr, p, s2, ground, k, n_steps)
         s, infos = jax.lax.scan(inner, s, k0 + jnp.arange(every, dtype=jnp.int32))
         return s, jax.tree_util.tree_map(lambda a: a[0], infos)
       return jax.lax.scan(frame, state, every * jnp.arange(n_frames, dtype=jnp.int32))
 
+    if params.shape[0] == 1:
+      out = one(*jax.tree_util.tree_map(lambda a: a[0], (states, rp)))
+      return jax.tree_util.tree_map(lambda a: a[None], out)
     return jax.vmap(one)(states, rp)
 
   return jax.jit(run)
@@ -278,9 +285,10 @@ def rollout_batch(robot, params, *, target_speed=None, duration: float = 60.0,
 
 
 def rollout(robot, params, *, target_speed=None, duration: float = 60.0, record: bool = False,
-            key=None, ground: Ground | None = None):
+            key=None, ground: Ground | None = None, layout: str = "auto"):
   """One walk.  Returns a dict of the metrics; with record=True also 'trajectory', a dict of
-  numpy arrays sampled every RECORD_EVERY steps (see trajectory_dict)."""
+  numpy arrays sampled every RECORD_EVERY steps (see trajectory_dict).  layout (LAYOUTS,
+  without record): "reference" replays a walk with the step before issue 18."""
   robot = _as_robot(robot)
   _check_duration(robot, duration)
   x = robot.space.check(np.asarray(params, np.float64))
@@ -293,7 +301,7 @@ def rollout(robot, params, *, target_speed=None, duration: float = 60.0, record:
   if record:
     states, infos = _record_fn(robot, n, RECORD_EVERY)(params, ground, push)
   else:
-    states, infos = _simulate_fn(robot, n)(params, ground, push), None
+    states, infos = _simulate_fn(robot, n, layout)(params, ground, push), None
   m = metrics(robot, states, duration, target, has)
   out = metrics_dict(m, 0, robot)
   if record:
