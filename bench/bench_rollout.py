@@ -6,7 +6,9 @@
 Each measurement runs `jaxwalk.sim.rollout.simulate` -- the jitted batched rollout the optimizer
 and the single-rollout API use, early stop included -- on B copies of the robot's shipped
 natural gait (robots/<robot>/params/natural.json of the tree being measured), which walks
-the whole duration, so every particle takes every step.  A child process per tree and
+the whole duration, so every particle takes every step.  Besides the wall time each run
+reports its process CPU time (all threads), which other jobs on a shared machine disturb
+less than the wall time (they take cores, not work).  A child process per tree and
 batch compiles once (the compile time is the first call minus a timed run), then the
 parent asks the children for timed runs in turn, alternating between the trees, so both
 see the same machine load; the median of --repeats runs is reported.
@@ -73,9 +75,9 @@ def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: b
   for line in sys.stdin:
     if line.strip() != "run":
       break
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     run()
-    print(json.dumps({"run": time.perf_counter() - t0}), flush=True)
+    print(json.dumps({"run": time.perf_counter() - t0, "cpu": time.process_time() - c0}), flush=True)
 
 
 def _device(jax) -> str:
@@ -97,6 +99,7 @@ class Child:
                                  env=env, cwd=str(root))
     self.info = self._read()
     self.runs: list[float] = []
+    self.cpu: list[float] = []
 
   def _read(self) -> dict:
     for line in self.proc.stdout:
@@ -107,7 +110,9 @@ class Child:
   def run(self):
     self.proc.stdin.write("run\n")
     self.proc.stdin.flush()
-    self.runs.append(self._read()["run"])
+    out = self._read()
+    self.runs.append(out["run"])
+    self.cpu.append(out.get("cpu", float("nan")))
 
   def close(self):
     self.proc.stdin.close()
@@ -119,6 +124,7 @@ class Child:
     return {"batch": batch, "compile": max(self.info["first"] - wall, 0.0), "per_step_us": 1e6 * per_step,
             "realtime": batch * self.info["dt"] / per_step, "generation_60s": per_step * round(60.0 / self.info["dt"]),
             "walked_all": self.info["min_steps_walked"] >= self.info["steps"] - 1,
+            "cpu_per_step_us": 1e6 * statistics.median(self.cpu) / self.info["steps"],
             "spread": (max(self.runs) - min(self.runs)) / wall if len(self.runs) > 1 else 0.0}
 
 
@@ -135,11 +141,12 @@ def _worktree(rev: str) -> pathlib.Path:
 
 def _table(title: str, rows: list[dict]) -> list[str]:
   out = [f"{title}", "", "| batch | compile [s] | per step [us] | per walk-step [us] | simulated s per s | "
-         "60 s generation [s] |", "|---:|---:|---:|---:|---:|---:|"]
+         "60 s generation [s] | CPU time per step [us] |", "|---:|---:|---:|---:|---:|---:|---:|"]
   for r in rows:
     flag = "" if r["walked_all"] else " (some fell early)"
     out.append(f"| {r['batch']} | {r['compile']:.1f} | {r['per_step_us']:.1f} | "
-               f"{r['per_step_us'] / r['batch']:.2f} | {r['realtime']:.1f} | {r['generation_60s']:.1f}{flag} |")
+               f"{r['per_step_us'] / r['batch']:.2f} | {r['realtime']:.1f} | {r['generation_60s']:.1f}{flag} | "
+               f"{r['cpu_per_step_us']:.1f} |")
   return out
 
 
@@ -199,10 +206,11 @@ def main(argv=None):
   if len(trees) == 2:
     old = [n for n in trees if n != "current"][0]
     lines += [f"**ratio current / {old}** (simulated walking time per wall-clock second)", "",
-              "| batch | ratio | compile ratio |", "|---:|---:|---:|"]
+              "| batch | ratio | compile ratio | CPU-time ratio |", "|---:|---:|---:|---:|"]
     for new_r, old_r in zip(rows["current"], rows[old]):
       lines.append(f"| {new_r['batch']} | {new_r['realtime'] / old_r['realtime']:.2f}x | "
-                   f"{new_r['compile'] / max(old_r['compile'], 1e-9):.2f} |")
+                   f"{new_r['compile'] / max(old_r['compile'], 1e-9):.2f} | "
+                   f"{old_r['cpu_per_step_us'] / new_r['cpu_per_step_us']:.2f}x |")
     layouts = [f"{r['batch']}: {r.get('layout', '?')}" for r in rows["current"]]
     lines += ["", "current tree's layout per batch (rollout._layout): " + ", ".join(layouts)]
     lines.append("")
