@@ -229,6 +229,7 @@ def observe(pm: PhysicsModel, qpos, qvel, cstate: contact.ContactState, ground_h
   zero: planar.fence's offset, an int32 0 XLA cannot see through; one shared by the batch
   (from the step counter) keeps every fence a plain store under vmap, None takes one per
   walk from qpos (the reference layout, a scatter per fence)."""
+  shared = zero is not None
   zero = planar.runtime_zero(qpos[0]) if zero is None else zero
   bodies = (_planar_bodies if pm.engine == "planar" else _mjx_bodies)(pm, qpos, qvel, zero)
   n_pts = pm.sole_points.shape[1]
@@ -248,7 +249,8 @@ def observe(pm: PhysicsModel, qpos, qvel, cstate: contact.ContactState, ground_h
   px, pz, vx, vz = (jnp.stack(a) for a in (px, pz, vx, vz))      # (2, P)
   # Fenced on both sides: every consumer of a contact force (wrench, damping, the next
   # state, the freeze) otherwise recomputed the sole points, the ground and the force law.
-  fenced = "contact" in planar.fences()
+  # (With the shared offset only: the reference layout keeps the step it had.)
+  fenced = shared and "contact" in planar.fences()
   px, pz, vx, vz, h = planar.fence((px, pz, vx, vz, ground_h_fn(px)), zero, fenced)
   cstate, forces = _contact_forces(cstate, px, pz, vx, vz, h, cp, zero, fenced)
   wrench, damping = [], []

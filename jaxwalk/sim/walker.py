@@ -331,7 +331,8 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   muscle_power = energy.metabolic_rate(stim, s.muscle.act, s.muscle.l_ce / robot.muscles.l_opt,
                                        out.v_ce, out.f_ce, out.f_iso, robot.muscles.mass,
                                        robot.muscles.lam)
-  power = _total(muscle_power)
+  total = _total if shared_fences else jnp.sum   # the reference layout keeps its sums
+  power = total(muscle_power)
   com_x = obs.com[0] + shift
   fallen = fall.has_fallen(obs.pelvis[2], q[robot.dof["root_pitch"]], robot.fall)
   diverged = fall.has_diverged(qpos, qvel, robot.fall)
@@ -339,8 +340,8 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   walking = t >= robot.init.duration
   # Electrical power per actuator, V I = R I^2 + T_m w_m (copper_coef = 1/(k^2/R), 0 for an
   # ideal source); a drive does not feed braking energy back (joint_log.py).
-  p_elec = _total(jnp.maximum(robot.copper_coef * motor.motor_torque ** 2
-                              + motor.motor_torque * motor.motor_speed, 0.0))
+  p_elec = total(jnp.maximum(robot.copper_coef * motor.motor_torque ** 2
+                             + motor.motor_torque * motor.motor_speed, 0.0))
   soft_over = jnp.zeros((n_act,), bool).at[robot.muscle_act].set(
       _overshoot(q_mus, robot.soft_limits) != 0.0)
   jstep = joint_log.JointStep(
