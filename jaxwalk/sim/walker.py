@@ -237,8 +237,14 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   # Written first, then read: every delay is >= 1 step, so the reads never see this step's
   # slot, and with the old buffer's only reader the write, XLA updates the line in place
   # (read first, it copied the whole buffer twice per step: a fifth of the step on the CPU).
-  line = delay.push(s.delay, sample, k)
-  delayed = delay.read(line, robot.delays, k)
+  # The reference layout keeps the old order (the same values, but another program, which
+  # rounds differently elsewhere).
+  if shared_fences:
+    line = delay.push(s.delay, sample, k)
+    delayed = delay.read(line, robot.delays, k)
+  else:
+    delayed = delay.read(s.delay, robot.delays, k)
+    line = delay.push(s.delay, sample, k)
 
   # Gait state from this step's loads and ankle angles.
   ankles = s.qpos[np.array([robot.dof["ankle_L"], robot.dof["ankle_R"]])]
