@@ -37,6 +37,7 @@ from jaxwalk.model import initiation
 from jaxwalk.model import joint_log
 from jaxwalk.model import muscle
 from jaxwalk.sim import physics
+from jaxwalk.sim import planar
 from jaxwalk.model import reflex
 from jaxwalk.model import upper_body
 from jaxwalk.model.geometry import LEG_MUSCLES
@@ -194,31 +195,56 @@ def _actuate(robot, sea_state, torque_ref, q_act, qd_act):
   return sea_state, jax.tree_util.tree_map(cat, *parts)
 
 
+def _muscle_outputs(robot, mstate, l_mtu, zero):
+  """muscle.output, fenced (planar.fence) where the fences' offset is shared (zero given):
+  the sensors, the torques, the next muscle state and the energy each read these, and XLA
+  recomputed the whole Hill model in every one of them."""
+  out = muscle.output(mstate, l_mtu, robot.muscles, robot.hill)
+  return planar.fence(out, zero, zero is not None and "muscles" in planar.fences())
+
+
+def _total(x):
+  """Sum of a short vector by explicit adds: one fused loop over the batch, where XLA CPU
+  makes jnp.sum a reduction of its own that recomputes its whole producer chain."""
+  return physics._sum([x[i] for i in range(x.shape[0])])
+
+
 def _split_leg(sample):
   n = len(LEG_MUSCLES)
   return sample[:n], sample[n:2 * n], sample[2 * n], sample[2 * n + 1], sample[2 * n + 2]
 
 
 def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Ground, k,
-         n_steps: int):
+         n_steps: int, shared_fences: bool = True):
   """Advance one step; k is the index of this step (int32, shared by the batch).
 
-  Returns (next state, StepInfo).
+  shared_fences: the physics' fences take their offset from k, one for the batch (False:
+  one per walk, the reference layout).  Returns (next state, StepInfo).
   """
   dt = robot.dt
   pm = robot.physics
   k = jnp.asarray(k, jnp.int32)
+  zero = (k < 0).astype(jnp.int32) if shared_fences else None   # planar.fence's offset
   shift = s.x_shift.astype(jnp.float32) * RECENTER
   ground_fn = lambda x: contact.ground_height(x + shift, ground)
-  obs, cstate = physics.observe(pm, s.qpos, s.qvel, s.contact, ground_fn, robot.contact)
+  obs, cstate = physics.observe(pm, s.qpos, s.qvel, s.contact, ground_fn, robot.contact, zero)
   t = k.astype(jnp.float32) * dt
 
   # Muscles at the current state, sensors into the delay line.
   phi, l_mtu = _muscle_lengths(robot, s.qpos)
-  out = muscle.output(s.muscle, l_mtu, robot.muscles, robot.hill)
+  out = _muscle_outputs(robot, s.muscle, l_mtu, zero)
   sample = _sensor_sample(robot, s.qpos, s.qvel, s.muscle, l_mtu, obs.foot_load, out)
-  delayed = delay.read(s.delay, robot.delays, k)   # every delay is >= 1 step
-  line = delay.push(s.delay, sample, k)
+  # Written first, then read: every delay is >= 1 step, so the reads never see this step's
+  # slot, and with the old buffer's only reader the write, XLA updates the line in place
+  # (read first, it copied the whole buffer twice per step: a fifth of the step on the CPU).
+  # The reference layout keeps the old order (the same values, but another program, which
+  # rounds differently elsewhere).
+  if shared_fences:
+    line = delay.push(s.delay, sample, k)
+    delayed = delay.read(line, robot.delays, k)
+  else:
+    delayed = delay.read(s.delay, robot.delays, k)
+    line = delay.push(s.delay, sample, k)
 
   # Gait state from this step's loads and ankle angles.
   ankles = s.qpos[np.array([robot.dof["ankle_L"], robot.dof["ankle_R"]])]
@@ -305,13 +331,14 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
     t_act = t_act.at[robot.muscle_act].add(t_soft)
     t_passive = t_limit + soft_act
   qfrc = jnp.where(robot.dof_actuator >= 0, t_act[np.maximum(robot.dof_actuator, 0)], 0.0)
-  qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc)
+  qpos, qvel = physics.integrate(pm, obs, s.qpos, s.qvel, qfrc, zero)
 
   # Energy (after initiation), falling, bookkeeping.
   muscle_power = energy.metabolic_rate(stim, s.muscle.act, s.muscle.l_ce / robot.muscles.l_opt,
                                        out.v_ce, out.f_ce, out.f_iso, robot.muscles.mass,
                                        robot.muscles.lam)
-  power = jnp.sum(muscle_power)
+  total = _total if shared_fences else jnp.sum   # the reference layout keeps its sums
+  power = total(muscle_power)
   com_x = obs.com[0] + shift
   fallen = fall.has_fallen(obs.pelvis[2], q[robot.dof["root_pitch"]], robot.fall)
   diverged = fall.has_diverged(qpos, qvel, robot.fall)
@@ -319,8 +346,8 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   walking = t >= robot.init.duration
   # Electrical power per actuator, V I = R I^2 + T_m w_m (copper_coef = 1/(k^2/R), 0 for an
   # ideal source); a drive does not feed braking energy back (joint_log.py).
-  p_elec = jnp.sum(jnp.maximum(robot.copper_coef * motor.motor_torque ** 2
-                               + motor.motor_torque * motor.motor_speed, 0.0))
+  p_elec = total(jnp.maximum(robot.copper_coef * motor.motor_torque ** 2
+                             + motor.motor_torque * motor.motor_speed, 0.0))
   soft_over = jnp.zeros((n_act,), bool).at[robot.muscle_act].set(
       _overshoot(q_mus, robot.soft_limits) != 0.0)
   # The legacy variant does not count its steps at the torque limit: one more read of the
