@@ -147,10 +147,12 @@ def table(path: str) -> str:
   rows = [json.loads(l) for l in pathlib.Path(path).read_text().splitlines() if l.strip()]
   if not rows:
     return "(no measurements)"
-  first = rows[0]
+  first = next((r for r in rows if "device" in r), None)
+  if first is None:
+    return "(no measurements)\n\n" + "\n".join(r.get("error", "") for r in rows)
   out = [f"device: {first['device']}; jax {first['jax']}; {first['date']}; robot {first['robot']}; "
          f"kernel {first['kernel']}; unroll {first['unroll']}", ""]
-  roll = [r for r in rows if r["stage"] == "rollout"]
+  roll = [r for r in rows if r["stage"] == "rollout" and "device" in r]
   if roll:
     engines = list(dict.fromkeys(r["engine"] for r in roll))
     batches = list(dict.fromkeys(r["batch"] for r in roll))
@@ -175,7 +177,7 @@ def table(path: str) -> str:
       out.append(f"| {b} | " + " | ".join(cell + ratios) + " |")
     out.append("")
   for stage in ("generation", "sweep"):
-    gen = [r for r in rows if r["stage"] == stage]
+    gen = [r for r in rows if r["stage"] == stage and "device" in r]
     if not gen:
       continue
     out += [f"**{stage}** ({gen[0]['batch']} walks, sigma {gen[0]['sigma']})", "",

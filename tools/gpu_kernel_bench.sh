@@ -7,13 +7,17 @@
 #
 #   bash tools/gpu_kernel_bench.sh            (carry .whl: mujoco, mujoco-mjx, evosax, cp312)
 #
-#   a  rollout at batch 100, planar then pallas (the kernel's lowering and Triton compile
-#      are the unknown: its error text lands in results.jsonl)             T_A (default 100 s)
-#   b  rollout at 6800 and 27200 (planar and pallas)                        T_B (90 s)
-#   c  a real 100 x 60 s generation from the natural gait, sigma 0.02       T_C (70 s)
-#   d  a CoMan sweep generation, 5 speeds x 4 repeats x 100 x 60 s          T_D (80 s)
-#   e  rollout at 1 and 1600; the unrolled scan at 100 and 6800             T_E, T_E2 (40 s each)
-#
+#   a   rollout at batch 100, planar then pallas (the kernel's lowering and Triton compile
+#       are the unknown: its error text lands in results.jsonl)           T_A (default 200 s)
+#   u   the unrolled scan (unroll) at 100 and 6800                          T_U (80 s)
+#   b   rollout at 6800 and 27200 (pallas, then planar at 6800)             T_B (120 s)
+#   c   a real 100 x 60 s generation from the natural gait, sigma 0.02      T_C (90 s)
+#   d   a CoMan sweep generation, 5 speeds x 4 repeats x 100 x 60 s         T_D (120 s)
+#   e   rollout at 1 and 1600 (pallas and planar)                           T_E (80 s)
+# STAGES (default "a,u,b") picks and orders them: a..b fit one 8-minute call; each pallas
+# measurement compiles its own kernel (a new batch size is a new Triton compile, whose
+# time on this 12k-operation loop body is the open question), so c, d, e go in a second
+# call: STAGES=c,d,e.
 # Files back: gpu.txt, results.jsonl, table.md, log.txt (stderr and stdout of every stage).
 # Kernel settings: JAXWALK_KERNEL="block=32,k=500,warps=1" (sim/kernel.py).
 set -u
@@ -26,14 +30,25 @@ stage() {   # stage NAME SECONDS ARGS...
   local name=$1 secs=$2; shift 2
   echo "== $name ($(date +%T), limit ${secs} s): $*" | tee -a "$log"
   timeout "$secs" python3 bench/bench_kernel.py "$@" --json "$res" 2>&1 | quiet >> "$log"
-  echo "== $name done rc=${PIPESTATUS[0]} ($(date +%T))" | tee -a "$log"
+  local rc=${PIPESTATUS[0]}
+  echo "== $name done rc=$rc ($(date +%T))" | tee -a "$log"
+  if [ "$rc" = 124 ]; then   # cut at its limit: say so in the results (a compile that ran long)
+    echo "{\"stage\": \"$name\", \"engine\": \"(stage)\", \"batch\": 0, \"error\": \"stage $name cut at its ${secs} s limit: $*\"}" >> "$res"
+  fi
 }
-stage a ${T_A:-100} rollout --engines planar,pallas --batches 100
-stage b ${T_B:-90} rollout --engines planar,pallas --batches 6800,27200
-stage c ${T_C:-70} generation --engines pallas,planar --popsize 100
-stage d ${T_D:-80} sweep --engines pallas,planar --popsize 100
-stage e ${T_E:-40} rollout --engines pallas,planar --batches 1,1600
-stage e2 ${T_E2:-40} rollout --engines unroll --batches 100,6800
+IFS=, read -ra todo <<< "${STAGES:-a,u,b}"
+for st in "${todo[@]}"; do
+  case "$st" in
+    a) stage a ${T_A:-200} rollout --engines planar,pallas --batches 100 ;;
+    u) stage u ${T_U:-80} rollout --engines unroll --batches 100,6800 ;;
+    b) stage b ${T_B:-120} rollout --engines pallas --batches 6800,27200 && \
+         stage b2 ${T_B2:-30} rollout --engines planar --batches 6800 ;;
+    c) stage c ${T_C:-90} generation --engines pallas,planar --popsize 100 ;;
+    d) stage d ${T_D:-120} sweep --engines pallas,planar --popsize 100 ;;
+    e) stage e ${T_E:-80} rollout --engines pallas,planar --batches 1,1600 ;;
+    *) echo "unknown stage $st" | tee -a "$log" ;;
+  esac
+done
 python3 bench/bench_kernel.py table "$res" > "$out/table.md" 2>> "$log"
 cat "$out/table.md"
 ls -la "$out"
