@@ -23,9 +23,11 @@ of the kernel's delay buffer at that row.  Triton's lowering lacks `round`, whic
 floor arithmetic.
 
 Engines (robot.toml [sim] engine, or JAXWALK_ENGINE, see assembly/config.py):
-  pallas   this kernel (Triton on a GPU; Pallas interpret mode on a CPU, for the tests)
+  pallas   this kernel (Triton on a GPU; Pallas interpret mode on a CPU, slow to compile:
+           the suite checks the interpreter on NumPy lanes, numpy_chunk)
   unroll   the XLA engine with the chunk's scan unrolled UNROLL steps, so XLA may fuse
-           across step boundaries (fewer launches per step; the JAX-native fallback)
+           across step boundaries (fewer launches per step; the JAX-native fallback,
+           rollout._simulate_fn)
 Both use the planar physics.  JAXWALK_KERNEL="block=32,k=500,warps=1" tunes the kernel.
 """
 
@@ -598,14 +600,6 @@ def _scalar(x):
   return out
 
 
-class StepBody(NamedTuple):
-  """The interpreted step over a block: body(k, carry) -> carry, carry the flat state rows."""
-  body: object
-  specs: tuple      # Layout.leaves
-  p_shapes: tuple   # ReflexParams leaf shapes
-  n_params: int
-
-
 def step_body(robot, n_steps: int, lanes: "_Lanes", line: DelayRef, param_rows, ground_rows):
   """The step of walker.step on a block, shared by the kernel and the NumPy runner.
 
@@ -815,18 +809,6 @@ def _param_rows(rp, b):
 
 
 def _alive_row(lay: Layout) -> int:
-  fields = walker.WalkerState._fields
-  # WalkerState's leaves in order: nested NamedTuples flatten in field order, so find the
-  # leaf of `alive` by flattening a state whose leaves are their own indices.
+  """The integer row of WalkerState.alive (a state whose leaves are their own indices)."""
   idx = jax.tree_util.tree_unflatten(lay.treedef, list(range(len(lay.leaves))))
-  spec = lay.leaves[idx.alive]
-  assert spec.kind == "i" and fields
-  return spec.offset
-
-
-# -- the JAX-native fallback: the scan unrolled -------------------------------------------
-@functools.lru_cache(maxsize=None)
-def unrolled_simulate_fn(robot, n_steps: int, unroll: int = UNROLL):
-  """rollout._simulate_fn with each chunk's scan unrolled `unroll` steps per iteration."""
-  from jaxwalk.sim import rollout
-  return rollout._simulate_fn(robot, n_steps, unroll=unroll)
+  return lay.leaves[idx.alive].offset
