@@ -7,17 +7,18 @@
 #
 #   bash tools/gpu_kernel_bench.sh            (carry .whl: mujoco, mujoco-mjx, evosax, cp312)
 #
-#   a   rollout at batch 100, planar then pallas (the kernel's lowering and Triton compile
-#       are the unknown: its error text lands in results.jsonl)           T_A (default 200 s)
-#   u   the unrolled scan (unroll) at 100 and 6800                          T_U (80 s)
-#   b   rollout at 6800 and 27200 (pallas, then planar at 6800)             T_B (120 s)
+#   a   rollout: planar at batch 100 and 6800 (T_A1, default 70 s), then pallas at 100
+#       (T_A2, 220 s: the kernel's lowering and Triton compile are the unknown; an error's
+#       text lands in results.jsonl; an offline Triton compile of it ran past 600 s on a
+#       2-core CPU)
+#   u   the unrolled scan (unroll) at 100 and 6800                          T_U (60 s)
+#   b   pallas at 6800 and 27200                                             T_B (100 s)
 #   c   a real 100 x 60 s generation from the natural gait, sigma 0.02      T_C (90 s)
 #   d   a CoMan sweep generation, 5 speeds x 4 repeats x 100 x 60 s         T_D (120 s)
 #   e   rollout at 1 and 1600 (pallas and planar)                           T_E (80 s)
-# STAGES (default "a,u,b") picks and orders them: a..b fit one 8-minute call; each pallas
-# measurement compiles its own kernel (a new batch size is a new Triton compile, whose
-# time on this 12k-operation loop body is the open question), so c, d, e go in a second
-# call: STAGES=c,d,e.
+# STAGES (default "a,u,b", about 450 s) picks and orders them.  Each pallas measurement
+# compiles its own kernel (a new batch size, or the optimizer's jit, is a new Triton
+# compile), so c, d, e go in a second call: STAGES=c,d,e.
 # Files back: gpu.txt, results.jsonl, table.md, log.txt (stderr and stdout of every stage).
 # Kernel settings: JAXWALK_KERNEL="block=32,k=500,warps=1" (sim/kernel.py).
 set -u
@@ -39,10 +40,10 @@ stage() {   # stage NAME SECONDS ARGS...
 IFS=, read -ra todo <<< "${STAGES:-a,u,b}"
 for st in "${todo[@]}"; do
   case "$st" in
-    a) stage a ${T_A:-200} rollout --engines planar,pallas --batches 100 ;;
-    u) stage u ${T_U:-80} rollout --engines unroll --batches 100,6800 ;;
-    b) stage b ${T_B:-120} rollout --engines pallas --batches 6800,27200 && \
-         stage b2 ${T_B2:-30} rollout --engines planar --batches 6800 ;;
+    a) stage a1 ${T_A1:-70} rollout --engines planar --batches 100,6800
+       stage a2 ${T_A2:-220} rollout --engines pallas --batches 100 ;;
+    u) stage u ${T_U:-60} rollout --engines unroll --batches 100,6800 ;;
+    b) stage b ${T_B:-100} rollout --engines pallas --batches 6800,27200 ;;
     c) stage c ${T_C:-90} generation --engines pallas,planar --popsize 100 ;;
     d) stage d ${T_D:-120} sweep --engines pallas,planar --popsize 100 ;;
     e) stage e ${T_E:-80} rollout --engines pallas,planar --batches 1,1600 ;;
