@@ -8,15 +8,16 @@
 #   bash tools/gpu_kernel_bench.sh            (carry .whl: mujoco, mujoco-mjx, evosax, cp312)
 #
 #   a   rollout: planar at batch 100 and 6800 (T_A1, default 70 s), then pallas at 100
-#       (T_A2, 220 s: the kernel's lowering and Triton compile are the unknown; an error's
-#       text lands in results.jsonl; an offline Triton compile of it ran past 600 s on a
-#       2-core CPU)
+#       (T_A2, 300 s: the kernel's Triton compile is the unknown; an error's text lands in
+#       results.jsonl; an offline Triton 3.6 compile of it used 9.5 CPU minutes on this
+#       2-core CPU without finishing)
 #   u   the unrolled scan (unroll) at 100 and 6800                          T_U (60 s)
 #   b   pallas at 6800 and 27200                                             T_B (100 s)
 #   c   a real 100 x 60 s generation from the natural gait, sigma 0.02      T_C (90 s)
 #   d   a CoMan sweep generation, 5 speeds x 4 repeats x 100 x 60 s         T_D (120 s)
 #   e   rollout at 1 and 1600 (pallas and planar)                           T_E (80 s)
-# STAGES (default "a,u,b", about 450 s) picks and orders them.  Each pallas measurement
+# STAGES (default "a,u", about 450 s) picks and orders them; b too once a2 shows the compile
+# time.  Each pallas measurement
 # compiles its own kernel (a new batch size, or the optimizer's jit, is a new Triton
 # compile), so c, d, e go in a second call: STAGES=c,d,e.
 # Files back: gpu.txt, results.jsonl, table.md, log.txt (stderr and stdout of every stage).
@@ -37,11 +38,11 @@ stage() {   # stage NAME SECONDS ARGS...
     echo "{\"stage\": \"$name\", \"engine\": \"(stage)\", \"batch\": 0, \"error\": \"stage $name cut at its ${secs} s limit: $*\"}" >> "$res"
   fi
 }
-IFS=, read -ra todo <<< "${STAGES:-a,u,b}"
+IFS=, read -ra todo <<< "${STAGES:-a,u}"
 for st in "${todo[@]}"; do
   case "$st" in
     a) stage a1 ${T_A1:-70} rollout --engines planar --batches 100,6800
-       stage a2 ${T_A2:-220} rollout --engines pallas --batches 100 ;;
+       stage a2 ${T_A2:-300} rollout --engines pallas --batches 100 ;;
     u) stage u ${T_U:-60} rollout --engines unroll --batches 100,6800 ;;
     b) stage b ${T_B:-100} rollout --engines pallas --batches 6800,27200 ;;
     c) stage c ${T_C:-90} generation --engines pallas,planar --popsize 100 ;;
