@@ -8,9 +8,10 @@
 #   kernel  issue 19: bench/bench_kernel.py, the one-kernel engine (pallas), the unrolled scan
 #           (unroll) and the XLA engine (planar) side by side in the same processes, in
 #           stages of value, each under its own limit (a kernel that fails to lower leaves its
-#           error text in kernel.jsonl):  a rollout at batch 100 (T_KA), b at 6800 and 27200
-#           (T_KB), c a real 100 x 60 s generation (T_KC), d a CoMan sweep generation 5 x 4 x
-#           100 x 60 s (T_KD), e batch 1 and 1600 (T_KE), f the unrolled scan at 100, 6800 (T_KF);
+#           error text in kernel.jsonl), KSTAGES of: a planar at 100 and 6800, then pallas at
+#           100 (its first compile); u the unrolled scan at 100, 6800; b pallas at 6800, 27200;
+#           c a real 100 x 60 s generation; d a CoMan sweep generation 5 x 4 x 100 x 60 s;
+#           e batches 1 and 1600 (limits T_KA1, T_KA2, T_KU, T_KB, ...);
 #           KTREE=DIR runs them in another checkout (carried), e.g. a branch's tree
 #   jobs    every unfinished run of pending/jobs.txt side by side on the one card, each in
 #           its own process, until SECONDS after the call started (resumed where its folder
@@ -47,12 +48,18 @@ for st in "${want[@]}"; do
               ( cd "${KTREE:-.}" && PYTHONPATH=/tmp/site:$PWD timeout "$s" python3 bench/bench_kernel.py "$@" \
                   --json "$out/kernel.jsonl" ) 2>&1 | quiet >> "$out/kernel.txt"
               echo "== kernel $name rc=${PIPESTATUS[0]} ($(date +%T))" | tee -a "$out/kernel.txt"; }
-            kb a ${T_KA:-100} rollout --engines planar,pallas --batches 100
-            kb b ${T_KB:-90} rollout --engines planar,pallas --batches 6800,27200
-            kb c ${T_KC:-70} generation --engines pallas,planar --popsize 100
-            kb d ${T_KD:-80} sweep --engines pallas,planar --popsize 100
-            kb e ${T_KE:-40} rollout --engines pallas,planar --batches 1,1600
-            kb f ${T_KF:-40} rollout --engines unroll --batches 100,6800
+            # First call: KSTAGES=a,u (~450 s; the kernel's first Triton compile is the unknown);
+            # the next: KSTAGES=b,c,d,e.
+            IFS=, read -ra ks <<< "${KSTAGES:-a,u}"
+            for k in "${ks[@]}"; do case "$k" in
+              a) kb a1 ${T_KA1:-70} rollout --engines planar --batches 100,6800
+                 kb a2 ${T_KA2:-300} rollout --engines pallas --batches 100 ;;
+              u) kb u ${T_KU:-60} rollout --engines unroll --batches 100,6800 ;;
+              b) kb b ${T_KB:-100} rollout --engines pallas --batches 6800,27200 ;;
+              c) kb c ${T_KC:-90} generation --engines pallas,planar --popsize 100 ;;
+              d) kb d ${T_KD:-120} sweep --engines pallas,planar --popsize 100 ;;
+              e) kb e ${T_KE:-80} rollout --engines pallas,planar --batches 1,1600 ;;
+            esac; done
             ( cd "${KTREE:-.}" && PYTHONPATH=/tmp/site:$PWD python3 bench/bench_kernel.py table "$out/kernel.jsonl" ) \
               > "$out/kernel.md" 2>> "$out/kernel.txt"
             cat "$out/kernel.md" ;;
