@@ -92,11 +92,7 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
 
 
 def _initial_states(robot: Robot, params, push):
-  """Batched initial states; push (B,) is each walk's initial forward pelvis speed."""
-  def one(p, v):
-    qvel = jnp.zeros((robot.mj_model.nv,), jnp.float32).at[robot.dof["root_x"]].set(v)
-    return walker.init(robot, p, qvel)
-  return jax.vmap(one)(params, push)
+  return walker.initial_states(robot, params, push)
 
 
 def _chunk(robot: Robot, n_steps: int, state, p, ground: Ground, k0, unroll: int = 1):

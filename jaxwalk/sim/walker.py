@@ -131,6 +131,14 @@ def init(robot, params, qvel0=None) -> WalkerState:
       swing_count=jnp.int32(0))
 
 
+def initial_states(robot, params, push) -> WalkerState:
+  """Batched initial states; push (B,) is each walk's initial forward pelvis speed."""
+  def one(p, v):
+    qvel = jnp.zeros((robot.mj_model.nv,), jnp.float32).at[robot.dof["root_x"]].set(v)
+    return init(robot, p, qvel)
+  return jax.vmap(one)(params, push)
+
+
 def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
   if out is None:
     out = muscle.output(mstate, l_mtu, robot.muscles, robot.hill)
