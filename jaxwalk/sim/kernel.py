@@ -367,6 +367,24 @@ class _Lanes:
         flat[p] = self._bind(lax.add_p, {}, [flat[p], updates.reshape(-1)[j]], [dt[0], dt[2]])
     return res
 
+  def p_scatter(self, params, ins, dt, out):
+    """x.at[idx].set(u) at constant indices: each update's element is placed where a one-hot
+    of it lands (the honest torques place the soft-limit torques among the actuators so)."""
+    operand, indices, updates = ins
+    if not _all_const(indices):
+      raise NotImplementedError("kernel: scatter at run-time indices")
+    idx = _np(indices, dt[1])
+    res = np.array(operand)
+    flat = res.reshape(-1)
+    for j in range(updates.size):
+      hot = np.zeros(updates.shape, dt[2])
+      hot.reshape(-1)[j] = 1
+      where = np.flatnonzero(_eager(lax.scatter_p, [np.zeros(operand.shape, dt[0]), idx, hot],
+                                    params))
+      for q in where:   # none if dropped (out of bounds)
+        flat[q] = updates.reshape(-1)[j]
+    return res
+
   # selection, reductions, rewrites
   def p_select_n(self, params, ins, dt, out):
     shape = out[0].shape
