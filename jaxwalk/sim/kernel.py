@@ -351,39 +351,30 @@ class _Lanes:
     src = _eager(lax.dynamic_update_slice_p, [a, b] + [_np(s, d) for s, d in zip(starts, dt[2:])], params)
     return np.concatenate([operand.reshape(-1), update.reshape(-1)])[np.asarray(src, np.int64)]
 
-  def p_scatter_add(self, params, ins, dt, out):
+  def _scattered(self, prim, what, params, ins, dt, combine):
+    """A scatter at constant indices as element moves: update j lands where a one-hot of
+    it lands through `prim`, and `combine(old, new)` makes the element there."""
     operand, indices, updates = ins
     if not _all_const(indices):
-      raise NotImplementedError("kernel: scatter-add at run-time indices")
+      raise NotImplementedError(f"kernel: {what} at run-time indices")
     idx = _np(indices, dt[1])
     res = np.array(operand)
     flat = res.reshape(-1)
     for j in range(updates.size):
       hot = np.zeros(updates.shape, dt[2])
       hot.reshape(-1)[j] = 1
-      where = np.flatnonzero(_eager(lax.scatter_add_p, [np.zeros(operand.shape, dt[0]), idx, hot],
-                                    params))
-      for p in where:   # none if dropped (out of bounds)
-        flat[p] = self._bind(lax.add_p, {}, [flat[p], updates.reshape(-1)[j]], [dt[0], dt[2]])
+      where = np.flatnonzero(_eager(prim, [np.zeros(operand.shape, dt[0]), idx, hot], params))
+      for q in where:   # none if dropped (out of bounds)
+        flat[q] = combine(flat[q], updates.reshape(-1)[j])
     return res
 
+  def p_scatter_add(self, params, ins, dt, out):
+    add = lambda old, new: self._bind(lax.add_p, {}, [old, new], [dt[0], dt[2]])
+    return self._scattered(lax.scatter_add_p, "scatter-add", params, ins, dt, add)
+
   def p_scatter(self, params, ins, dt, out):
-    """x.at[idx].set(u) at constant indices: each update's element is placed where a one-hot
-    of it lands (the honest torques place the soft-limit torques among the actuators so)."""
-    operand, indices, updates = ins
-    if not _all_const(indices):
-      raise NotImplementedError("kernel: scatter at run-time indices")
-    idx = _np(indices, dt[1])
-    res = np.array(operand)
-    flat = res.reshape(-1)
-    for j in range(updates.size):
-      hot = np.zeros(updates.shape, dt[2])
-      hot.reshape(-1)[j] = 1
-      where = np.flatnonzero(_eager(lax.scatter_p, [np.zeros(operand.shape, dt[0]), idx, hot],
-                                    params))
-      for q in where:   # none if dropped (out of bounds)
-        flat[q] = updates.reshape(-1)[j]
-    return res
+    # x.at[idx].set(u): the honest torques place the soft-limit torques among the actuators so.
+    return self._scattered(lax.scatter_p, "scatter", params, ins, dt, lambda old, new: new)
 
   # selection, reductions, rewrites
   def p_select_n(self, params, ins, dt, out):
