@@ -4,10 +4,12 @@ Every `robots/<robot>/params/*.json` that names its producing commands is a ship
 its stored metrics are the nominal replay of the run that made it, so a replay here must
 give the same walk (within 2%: float32 rounding differs between batch sizes and devices),
 under the torque variant the file records (config.TORQUES; "legacy" for the gaits found
-before issue 20) and with the step's reference layout (rollout.LAYOUTS), the step every
-shipped gait was found and replayed with before issue 18: the default layouts round
-differently, and over a minute float32 chaos moves a walk (WALK-MAN's gait, replayed as
-one walk with the "single" layout, falls at 37.5 s; BENCHMARKS.md, issue 18).
+before issue 20) and in the layout a user's replay gets (rollout's "auto"): for a legacy
+file that is the reference layout, the step those gaits were found and replayed with
+before issue 18 (the new layouts round differently, and over a minute float32 chaos moves
+a walk: WALK-MAN's gait, replayed as one walk with the "single" layout, falls at 37.5 s;
+BENCHMARKS.md, issue 18); a gait of the honest torques was checked by `jaxwalk ship` in
+the layout it replays in.
 """
 
 import json
@@ -39,7 +41,7 @@ def test_shipped_gait_replays_within_two_percent(path):
   assert shipped["robot"] == robot.name
   x = [shipped["params"][n] for n in robot.space.names]
   target = shipped["target_speed"]
-  out = R.rollout(robot, x, target_speed=target, duration=shipped["duration"], layout="reference")
+  out = R.rollout(robot, x, target_speed=target, duration=shipped["duration"])
   stored = shipped["metrics"]
   assert bool(out["fell"]) == bool(stored["fell"])
   for key in ("time_walked", "distance", "average_speed", "cost_of_transport", "fitness"):
