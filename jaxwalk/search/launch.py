@@ -18,15 +18,6 @@ from jaxwalk.search.checks import (DEFAULTS, DEFAULT_SEED, MAX_SEED, check_durat
                                    check_speed)
 from jaxwalk.search.run import Run
 
-# The identity fields a user may give again on --resume (they must then match the run's).
-RESUMABLE_GIVEN = ("popsize", "duration", "sigma", "init", "trials", "obstacles", "perturb")
-
-
-def default(field: str):
-  """A new run's default for `field` (checks.DEFAULTS, which OptimizerConfig's fields take)."""
-  return DEFAULTS[field]
-
-
 # --- new runs -------------------------------------------------------------------------------
 
 def robot_reference(robot) -> str:
@@ -51,7 +42,7 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
   (target-major) gets seed `seed + k`, so every instance has its own random stream.
   None takes OptimizerConfig's default."""
   seed = DEFAULT_SEED if seed is None else seed
-  pick = lambda v, f: default(f) if v is None else v
+  pick = lambda v, f: DEFAULTS[f] if v is None else v
   duration = pick(duration, "duration")
   check_run_options(popsize=popsize, generations=generations, sigma=sigma, seed=seed,
                     repeats=repeats, trials=trials, reevaluations=reevaluations)
