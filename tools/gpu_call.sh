@@ -15,7 +15,8 @@
 #           KTREE=DIR runs them in another checkout (carried), e.g. a branch's tree
 #   jobs    every unfinished run of pending/jobs.txt side by side on the one card, each in
 #           its own process, until SECONDS after the call started (resumed where its folder
-#           pending/NAME already holds a run, else started with the line's options)
+#           pending/NAME already holds a run, else started with the line's options);
+#           JOBS=FILE takes the jobs from another file of the same form
 #
 # What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt, kernel.jsonl, kernel.md,
 # jobs.txt (every job's output), pending.tgz (every job's folder, packed every 30 s and at the
@@ -69,7 +70,7 @@ for st in "${want[@]}"; do
 done
 case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 
-# pending/jobs.txt: one job a line, `NAME optimize|sweep OPTIONS...` ('#' starts a comment).
+# pending/jobs.txt (or the file JOBS names): one job a line, `NAME optimize|sweep OPTIONS...` ('#' starts a comment).
 budget=$(( $(left) - 45 ))       # the re-evaluation at a run's end and the last pack
 [ $budget -lt 60 ] && { echo "too little time left for the jobs ($budget s)"; ls -la "$out"; exit 0; }
 pids=()
@@ -81,7 +82,7 @@ while read -r name kind args; do
   echo "== $name: $cmd" | tee -a "$out/jobs.txt"
   ( timeout $((budget + 40)) $cmd 2>&1 | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
   pids+=($!)
-done < pending/jobs.txt
+done < "${JOBS:-pending/jobs.txt}"
 pack() { tar czf "$out/pending.tmp" pending 2>/dev/null && mv "$out/pending.tmp" "$out/pending.tgz"; }
 ( while sleep 30; do pack; done ) & packer=$!
 ( while sleep 60; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader \
