@@ -166,7 +166,7 @@ class _Progress:
       self.console.print(
           f"gen {s['generation']:>4}/{self.total} {s['instances']} instances  best {s['best']:7.2f} "
           f"median {s['median']:7.2f}  {target}  fell {100 * s['fallen']:3.0f}%  "
-          f"so far {s['best_so_far']:7.2f}  {s['wall_time']:6.1f} s")
+          f"so far {s['best_so_far']:7.2f}  {s['wall_time']:6.1f} s{_stops(s)}")
     else:
       for row in rows:
         tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
@@ -176,11 +176,20 @@ class _Progress:
             f"mean {row['mean_fitness']:7.2f}  stage {row['best_stage']}  "
             f"v {row['best_speed']:5.2f} m/s  CoT {row['best_cost_of_transport']:6.2f}  "
             f"fell {100 * row['fallen']:3.0f}%  so far {row['best_so_far']:7.2f}  "
-            f"{row['wall_time']:6.1f} s")
+            f"{row['wall_time']:6.1f} s"
+            + (f"  stopped ({row['stopped_by']})" if row.get("status") == "stopped" else ""))
     if self.bar is not None:
       self.bar.update(self.task, completed=s["generation"],
                       description=f"best so far {s['best_so_far']:7.2f}, {target}, "
                                   f"last generation {s['wall_time']:.1f} s")
+
+
+def _stops(s: dict) -> str:
+  """'  stopped 3 (patience 2, generations 1)' of a generation summary; '' while all run."""
+  if not s["stopped"]:
+    return ""
+  rules = ", ".join(f"{k} {v}" for k, v in s["stopped_by"].items())
+  return f"  stopped {s['stopped']} ({rules})"
 
 
 def _run_optimizer(run, stop_after, time_budget, header: str, *, sweep: bool, keep_checkpoint: bool):
@@ -190,6 +199,10 @@ def _run_optimizer(run, stop_after, time_budget, header: str, *, sweep: bool, ke
     if not finished:
       progress.print(f"stopped after generation {run.generation}; continue with --resume {run.dir}")
       return None
+    if run.generation < run.cfg.generations:
+      progress.print(f"every instance stopped by patience ({run.cfg.patience} generations without "
+                     f"improvement at its final stage), at generation {run.generation} of "
+                     f"{run.cfg.generations}")
     progress.print(f"re-evaluating the best of {'each instance' if len(run.cfg.runs) > 1 else 'the run'} ...")
     results = run.finish()
     if len(results) <= SUMMARY_FROM:
@@ -198,7 +211,8 @@ def _run_optimizer(run, stop_after, time_budget, header: str, *, sweep: bool, ke
         progress.print(f"best ({'natural' if res['target_speed'] is None else res['target_speed']}"
                        f"{'' if len(results) == 1 else ', s' + str(res['seed'])}): "
                        f"fitness {m['fitness']:.2f}, stage {m['stage']}, distance {m['distance']:.2f} m, "
-                       f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}")
+                       f"speed {m['average_speed']:.3f} m/s, CoT {m['cost_of_transport']}, fell {m['fell']}; "
+                       f"stopped by {res['stopped_by']} after generation {res['stopped_at']}")
     progress.print(f"wrote {run.dir / 'best.json'}")
     if sweep:
       from jaxwalk.search.sweep import write_sweep
@@ -251,6 +265,13 @@ _RUN_OPTIONS = dict(
 )
 
 
+def _patience_option(default: int):
+  return typer.Option(None, help="stop an instance once its best so far is at its final stage "
+                                 "(its target speed; natural speed: the CoT stage) and has not "
+                                 "improved for this many generations; the run ends when every "
+                                 f"instance has stopped; 0: off [{default}]")
+
+
 @app.command()
 def optimize(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots/ or a robot folder"),
              speed: Optional[float] = typer.Option(None, help="target speed [m/s] (adds stages 3 and 4)"),
@@ -272,7 +293,8 @@ def optimize(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under rob
              reevaluations: Optional[int] = _RUN_OPTIONS["reevaluations"],
              stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
              time_budget: Optional[float] = _RUN_OPTIONS["time_budget"],
-             devices: Optional[int] = _RUN_OPTIONS["devices"]):
+             devices: Optional[int] = _RUN_OPTIONS["devices"],
+             patience: Optional[int] = _patience_option(DEFAULTS["patience"])):
   """CMA-ES over the 20 open parameters, checkpointed every generation."""
   def targets(name):
     from jaxwalk.search.launch import default_run_folder
@@ -283,7 +305,7 @@ def optimize(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under rob
       duration=duration, seed=seed, sigma=sigma, init=init, trials=trials, flat=flat,
       no_pushes=no_pushes, resume=resume, checkpoint_every=checkpoint_every,
       reevaluations=reevaluations, stop_after=stop_after, time_budget=time_budget,
-      devices=devices, sweep=False, keep_checkpoint=True)
+      devices=devices, patience=patience, sweep=False, keep_checkpoint=True)
 
 
 @app.command()
@@ -309,6 +331,7 @@ def sweep(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots
           stop_after: Optional[int] = _RUN_OPTIONS["stop_after"],
           time_budget: Optional[float] = _RUN_OPTIONS["time_budget"],
           devices: Optional[int] = _RUN_OPTIONS["devices"],
+          patience: Optional[int] = _patience_option(DEFAULTS["sweep_patience"]),
           keep_checkpoint: bool = typer.Option(
               False, help="keep the final checkpoint once finished (to extend the budget later)")):
   """Speed sweep (thesis 5.4): a CMA-ES per (speed, repeat), all in one batch per generation.
@@ -328,13 +351,13 @@ def sweep(robot: str = typer.Option(DEFAULT_ROBOT, help="robot name under robots
                      generations=generations, duration=duration, seed=seed, sigma=sigma, init=init,
                      trials=trials, flat=flat, no_pushes=no_pushes,
                      resume=resume, checkpoint_every=checkpoint_every, reevaluations=reevaluations,
-                     stop_after=stop_after, time_budget=time_budget, devices=devices, sweep=True,
-                     keep_checkpoint=keep_checkpoint)
+                     stop_after=stop_after, time_budget=time_budget, devices=devices,
+                     patience=patience, sweep=True, keep_checkpoint=keep_checkpoint)
 
 
 def _optimizer_command(targets, *, robot, repeats, popsize, generations, duration, seed, sigma, init,
                        trials, flat, no_pushes, resume, checkpoint_every, reevaluations, stop_after,
-                       time_budget, devices, sweep, keep_checkpoint):
+                       time_budget, devices, patience, sweep, keep_checkpoint):
   """Create (or resume) a run folder (search.launch) and run it.  `targets(robot_name)`
   gives the target speeds (None for natural) and the default folder of a new run.  Every
   option is checked before anything is written."""
@@ -345,7 +368,7 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
                       instances=None if sweep else repeats, repeats=repeats if sweep else None,
                       trials=trials, reevaluations=reevaluations,
                       checkpoint_every=checkpoint_every, stop_after=stop_after,
-                      time_budget=time_budget, devices=devices)
+                      time_budget=time_budget, devices=devices, patience=patience)
     from jaxwalk.search import launch
     from jaxwalk.search.run import RunFinished
     if resume is not None:
@@ -354,7 +377,8 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
       if repeats is not None and not sweep:
         raise ConfigError("--instances cannot change on --resume (the run's instances are fixed)")
       given = dict(popsize=popsize, duration=duration, sigma=sigma, init=init, trials=trials,
-                   obstacles=False if flat else None, perturb=False if no_pushes else None)
+                   obstacles=False if flat else None, perturb=False if no_pushes else None,
+                   patience=patience)
       try:
         run = launch.resume_run(resume, given, generations, command=_command(),
                                 checkpoint_every=checkpoint_every, devices=devices)
@@ -374,7 +398,9 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
       cfg = launch.new_config(r, speeds, repeats=repeats or 1, seed=seed, popsize=popsize,
                               generations=generations, duration=duration, sigma=sigma, init=init,
                               reevaluations=reevaluations, trials=trials, flat=flat,
-                              no_pushes=no_pushes)
+                              no_pushes=no_pushes,
+                              patience=DEFAULTS["sweep_patience"] if sweep and patience is None
+                              else patience)
       run = launch.open_run(folder, cfg, command=_command(), checkpoint_every=checkpoint_every,
                             devices=devices)
   except ConfigError as e:
@@ -386,7 +412,8 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
            if sweep and len(run.cfg.runs) % n_speeds == 0 else f"{len(run.cfg.runs)} run(s)")
   ground = ("flat ground" if not run.cfg.obstacles else "bumps") + (
       "" if run.cfg.perturb else ", no pushes") + (f", {run.cfg.trials} walks per particle"
-                                                   if run.cfg.trials > 1 else "")
+                                                   if run.cfg.trials > 1 else "") + (
+      f", patience {run.cfg.patience}" if run.cfg.patience else "")
   header = (f"{run.dir}: {run.robot.name}, {shape} x {run.cfg.popsize} particles in one batch "
             f"over {run.opt.n_devices} device(s), {run.cfg.duration:g} s rollouts on {ground}, "
             f"generation {run.generation}/{run.cfg.generations}")

@@ -62,6 +62,18 @@ def at_target(stage) -> bool:
   return int(stage) == TARGET_STAGE
 
 
+NATURAL_FINAL_STAGE = 3   # the last stage of a natural-speed walk: it went d_min, survived T,
+                          # and only its cost of transport is left to score
+
+
+def at_final_stage(stage, has_target: bool) -> bool:
+  """Whether a stage is the last one its run's fitness has: at_target for a run with a target
+  speed, else the cost-of-transport stage (NATURAL_FINAL_STAGE) a natural-speed walk enters
+  once it has survived the whole rollout.  What a search's patience waits for before it may
+  stop an instance (search/patience.py)."""
+  return at_target(stage) if has_target else int(stage) >= NATURAL_FINAL_STAGE
+
+
 def gaussian_score(x, sigma):
   return 100.0 * jnp.exp(-0.5 * (x / sigma) ** 2)
 

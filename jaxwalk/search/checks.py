@@ -7,6 +7,7 @@ loads.  Each raises ConfigError naming the option as it is written on the comman
 from __future__ import annotations
 
 import math
+import numbers
 
 from jaxwalk.assembly.config import MAX_DURATION, ConfigError
 from jaxwalk.assembly.config import check_duration as _check_duration
@@ -16,7 +17,10 @@ MAX_SEED = 2**31 - 1
 
 # A new run's defaults: OptimizerConfig's fields take them, the CLI's help shows them.
 DEFAULTS = {"popsize": 100, "generations": 200, "duration": 60.0, "sigma": 0.2, "init": "gh10",
-            "seed": 0, "reevaluations": 3, "trials": 1, "instances": 1, "repeats": 4}
+            "seed": 0, "reevaluations": 3, "trials": 1, "instances": 1, "repeats": 4,
+            # patience (search/patience.py), off for `optimize` and its resumes; a sweep's default
+            # is issue 21's rule: an instance at its target, flat for 30 generations, stops
+            "patience": 0, "sweep_patience": 30}
 DEFAULT_SEED = DEFAULTS["seed"]
 
 
@@ -55,7 +59,7 @@ def check_duration(duration: float, robot) -> None:
 
 def check_run_options(*, popsize=None, generations=None, sigma=None, seed=None, repeats=None,
                       instances=None, trials=None, reevaluations=None, checkpoint_every=None,
-                      stop_after=None, time_budget=None, devices=None) -> None:
+                      stop_after=None, time_budget=None, devices=None, patience=None) -> None:
   """The numeric options of optimize and sweep (None: not given)."""
   check_number("--popsize", popsize, 4, 100_000, what="particles per run; CMA-ES needs at least 4")
   check_number("--generations", generations, 1, 1_000_000)
@@ -65,6 +69,12 @@ def check_run_options(*, popsize=None, generations=None, sigma=None, seed=None, 
   check_number("--instances", instances, 1, 1000, what="independent CMA-ES instances in one batch")
   check_number("--trials", trials, 1, 100, what="pushed walks per particle")
   check_number("--reevaluations", reevaluations, 0, 100, what="noisy re-runs of each best")
+  if patience is not None and (isinstance(patience, bool)
+                               or not isinstance(patience, numbers.Integral)):
+    raise ConfigError(f"--patience {patience!r}: must be a whole number of generations")
+  check_number("--patience", patience, 0, 1_000_000, unit="generations",
+               what="generations without improvement at the final stage before an instance "
+                    "stops; 0: off")
   check_number("--checkpoint-every", checkpoint_every, 1, 1_000_000, unit="generations")
   check_number("--stop-after", stop_after, 1, 1_000_000, unit="generations")
   check_number("--time-budget", time_budget, 0.0, 1e7, lo_open=True, unit="s")

@@ -36,16 +36,18 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
                popsize: int | None = None, generations: int | None = None,
                duration: float | None = None, sigma: float | None = None,
                init: str | None = None, reevaluations: int | None = None,
-               trials: int | None = None, flat: bool = False, no_pushes: bool = False
-               ) -> OptimizerConfig:
+               trials: int | None = None, flat: bool = False, no_pushes: bool = False,
+               patience: int | None = None) -> OptimizerConfig:
   """The resolved configuration of a new run: instance k of the len(targets) x repeats
   (target-major) gets seed `seed + k`, so every instance has its own random stream.
-  None takes OptimizerConfig's default."""
+  None takes OptimizerConfig's default (patience: off; `jaxwalk sweep` passes
+  DEFAULTS["sweep_patience"])."""
   seed = DEFAULT_SEED if seed is None else seed
   pick = lambda v, f: DEFAULTS[f] if v is None else v
   duration = pick(duration, "duration")
   check_run_options(popsize=popsize, generations=generations, sigma=sigma, seed=seed,
-                    repeats=repeats, trials=trials, reevaluations=reevaluations)
+                    repeats=repeats, trials=trials, reevaluations=reevaluations,
+                    patience=patience)
   check_duration(duration, robot)
   for v in targets:
     check_speed("--speed", v)
@@ -58,7 +60,7 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
                          sigma=pick(sigma, "sigma"), init=init, init_params=init_vector(init, robot),
                          reevaluations=pick(reevaluations, "reevaluations"),
                          obstacles=not flat, perturb=not no_pushes, trials=pick(trials, "trials"),
-                         torques=robot.torques.name)
+                         torques=robot.torques.name, patience=pick(patience, "patience"))
 
 
 def open_run(folder, cfg: OptimizerConfig, *, command: str | None = None,

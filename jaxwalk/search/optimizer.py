@@ -65,6 +65,8 @@ class OptimizerConfig:
                                 # fitness is their mean, so a gait that survives only a lucky
                                 # push does not lead the search
   torques: str = "honest"       # the torque variant (config.TORQUES) the walks are simulated in
+  patience: int = DEFAULTS["patience"]   # stop an instance at its final stage once its best has
+                                # not improved for this many generations; 0: off (patience.py)
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
@@ -139,9 +141,11 @@ class Optimizer:
   @classmethod
   def shared(cls, robot: Robot, cfg: OptimizerConfig, devices: int | None = None) -> "Optimizer":
     """An Optimizer for (robot, cfg, device count) on flat ground, built once per process:
-    a resumed or repeated run reuses its compiled functions.  cfg.generations is not part
-    of the key (nothing compiled depends on it)."""
-    return _shared(robot, dataclasses.replace(cfg, generations=0), sharding.device_count(devices))
+    a resumed or repeated run reuses its compiled functions.  cfg.generations and
+    cfg.patience are not part of the key (nothing compiled depends on them: the run's
+    loop applies them)."""
+    return _shared(robot, dataclasses.replace(cfg, generations=0, patience=0),
+                   sharding.device_count(devices))
 
   # -- state ------------------------------------------------------------------------------
   def init(self) -> OptState:
@@ -186,8 +190,9 @@ class Optimizer:
     push = push.reshape(R, K, P).transpose(1, 0, 2).reshape(K * R * P)
     return pop, u, x, push, es_state, key, k_tell
 
-  def _tell(self, s: OptState, asked, states):
-    """Score the finished walks, update every run's CMA-ES and best so far."""
+  def _tell(self, s: OptState, asked, states, active):
+    """Score the finished walks, update every run's CMA-ES and best so far: those of the
+    active runs (R,) bool; a stopped run's state, key and best stay as they were."""
     R, P = self.n_runs, self.cfg.popsize
     K = self.cfg.trials
     pop, u, _, _, es_state, key, k_tell = asked
@@ -201,11 +206,16 @@ class Optimizer:
     loss = -(fit - penalty)
     es_state, _ = jax.vmap(lambda k, p, f, st: self.es.tell(k, p, f, st, self.es_params))(
         k_tell, pop, loss, es_state)
+    # Every state leaf has the run axis first (vmapped); where(True, new, old) is new
+    # exactly, so a run without stopped instances is bit-identical to one without the mask.
+    keep = lambda new, old: jnp.where(active.reshape(active.shape + (1,) * (new.ndim - 1)), new, old)
+    es_state = jax.tree_util.tree_map(keep, es_state, s.es)
+    key = keep(key, s.key)
 
     i = jnp.argmax(fit, axis=1)                                       # (R,)
     pick = lambda a: jnp.take_along_axis(a.reshape(R, P), i[:, None], axis=1)[:, 0]
     gen_best = jnp.max(fit, axis=1)
-    better = gen_best > s.best_fitness
+    better = (gen_best > s.best_fitness) & active
     best_u = jnp.where(better[:, None], jnp.take_along_axis(u, i[:, None, None], axis=1)[:, 0], s.best_u)
     best_fitness = jnp.where(better, gen_best, s.best_fitness)
     stats = GenerationStats(
@@ -240,16 +250,22 @@ class Optimizer:
     row = bumps(g["search.bump_height"], g["search.bump_half_width"], period)
     return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, phase.shape), row)._replace(phase=phase)
 
-  def _generation_fn(self, s: OptState):
+  def _generation_fn(self, s: OptState, active):
     asked = self._ask(s)
     _, _, x, push, *_ = asked
     states = self._simulate(x, self.search_ground(s), push)
-    return self._tell(s, asked, states)
+    return self._tell(s, asked, states, active)
 
-  def generation(self, s: OptState):
-    """Run one generation -- ask, every rollout, tell -- as one jitted call.
+  def generation(self, s: OptState, active=None):
+    """Run one generation -- ask, every rollout, tell -- as one jitted call.  active: (R,)
+    bool, the runs whose state moves on (default all); a stopped run's particles are still
+    walked (the batch keeps its shape: nothing recompiles and the other runs' walks stay
+    bit-identical), but its CMA-ES state, key and best stay as they were.
     Returns (next OptState, GenerationStats)."""
-    return self._generation(self.place(s))
+    active = np.ones(self.n_runs, bool) if active is None else np.asarray(active, bool)
+    if active.shape != (self.n_runs,):
+      raise ValueError(f"active: {active.shape}, expected ({self.n_runs},)")
+    return self._generation(self.place(s), *self._inputs(active))
 
   # -- batches of single walks (re-evaluation, recorded replays) --------------------------
   def _evaluate_fn(self, x, push, target, has):

@@ -34,6 +34,7 @@ import jax
 import numpy as np
 
 from jaxwalk.assembly import params as params_mod
+from jaxwalk.search import patience as patience_mod
 from jaxwalk.search.checkpoint import Checkpoints
 from jaxwalk.assembly.config import ConfigError
 from jaxwalk.search.optimizer import GenerationStats, OptimizerConfig, Optimizer, RunSpec
@@ -107,7 +108,9 @@ def config_to_json(cfg: OptimizerConfig) -> dict:
 # Fields added to OptimizerConfig after runs were made, with the value those runs had.
 LEGACY_DEFAULTS = {"perturb": False, "obstacles": False, "trials": 1,
                    # runs before the torque variants (2026-12-17) walked in today's "legacy"
-                   "torques": "legacy"}
+                   "torques": "legacy",
+                   # runs before patience ran every instance to its budget
+                   "patience": 0}
 
 
 def config_from_json(d: dict) -> OptimizerConfig:
@@ -118,15 +121,22 @@ def config_from_json(d: dict) -> OptimizerConfig:
 
 
 def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig,
-                so_far_stage: list[int]) -> list[dict]:
-  """The log rows of one generation.  so_far_stage (per run, updated in place): the stage
-  of the run's best so far, which OptState does not hold: it is this generation's best
-  stage whenever this generation's best became the best so far."""
+                progress: list, before: np.ndarray) -> list[dict]:
+  """The log rows of one generation.  progress (per run, a patience.Progress, replaced in
+  place): among others the stage of the run's best so far, which OptState does not hold: it
+  is this generation's best stage whenever this generation's best became the best so far.
+  before: (R,) the best so far before this generation.  A stopped run's row describes its
+  frozen population's walks of this generation; its best so far and stage stay."""
   host = jax.tree_util.tree_map(np.asarray, stats)
   rows = []
   for r, spec in enumerate(cfg.runs):
-    if host.best_fitness[r] >= host.best_so_far[r]:
-      so_far_stage[r] = int(host.best_stage[r])
+    p = progress[r]
+    if p.stopped_at is None:
+      stage = int(host.best_stage[r]) if host.best_fitness[r] >= host.best_so_far[r] else p.stage
+      progress[r] = p = patience_mod.update(
+          p, improved=bool(host.best_so_far[r] > before[r]), stage=stage, generation=gen,
+          has_target=spec.target_speed is not None, patience=cfg.patience)
+    status, rule = patience_mod.status(p, gen, cfg.generations)
     rows.append({
         "generation": gen, "run": r, "target_speed": spec.target_speed, "seed": spec.seed,
         "best_fitness": float(host.best_fitness[r]), "mean_fitness": float(host.mean_fitness[r]),
@@ -134,28 +144,29 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
         "best_cost_of_transport": float(host.best_cot[r]),
         "best_distance": float(host.best_distance[r]), "best_time": float(host.best_time[r]),
         "fallen": float(host.fallen[r]), "best_so_far": float(host.best_so_far[r]),
-        "best_so_far_stage": so_far_stage[r],
+        "best_so_far_stage": p.stage, "unimproved": p.unimproved,
+        "status": status, "stopped_by": rule,
         "steps": int(host.steps), "wall_time": wall})
   return rows
 
 
-def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> list[int]:
+def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> list[list[dict]]:
   """Keep only log lines of generations a checkpoint covers (generation numbers start at 1).
-  Returns each run's best-so-far stage as of the last line kept (0 where none says)."""
-  stage = [0] * n_runs
+  Returns each run's rows kept, in order."""
+  rows = [[] for _ in range(n_runs)]
   if not path.exists():
-    return stage
+    return rows
   keep = []
   for line in path.read_text().splitlines():
     try:
       row = json.loads(line)
       if row["generation"] <= generations_done:
+        rows[row["run"]].append(row)
         keep.append(line)
-        stage[row["run"]] = row.get("best_so_far_stage", stage[row["run"]])
-    except (json.JSONDecodeError, KeyError, IndexError):
+    except (json.JSONDecodeError, KeyError, IndexError, TypeError):
       break   # a line cut by a kill ends the usable log
   path.write_text("".join(l + "\n" for l in keep))
-  return stage
+  return rows
 
 
 def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
@@ -264,14 +275,22 @@ class Run:
     self.state = self.opt.init()
     self.warnings: list[str] = []    # what resuming had to skip, for the caller to show
     latest = self.ckpt.latest()
+    meta = {}
     if resume and latest is not None:
-      self.state, _, self.warnings = self.ckpt.restore_newest(
+      self.state, meta, self.warnings = self.ckpt.restore_newest(
           self.state, self.cfg.identity(), LEGACY_DEFAULTS, move_aside=self.writer)
     elif not resume and latest is not None:
       raise ConfigError(f"{self.dir}/checkpoints already holds checkpoints")
-    self._so_far_stage = [0] * len(self.cfg.runs)
-    if self.writer:
-      self._so_far_stage = _truncate_log(self.log_path, int(self.state.generation), len(self.cfg.runs))
+    n = len(self.cfg.runs)
+    logged = _truncate_log(self.log_path, self.generation, n) if self.writer else [[]] * n
+    # Each run's patience.Progress: saved with the checkpoint (so every process of a
+    # multi-host run agrees on who is stopped), else -- a checkpoint from before -- replayed
+    # from the log.
+    if (meta or {}).get("instances") is not None:
+      self.progress = patience_mod.from_json(meta["instances"])
+    else:
+      self.progress = [patience_mod.from_log(rows, spec.target_speed is not None, self.cfg.patience)
+                       for rows, spec in zip(logged, self.cfg.runs)]
 
   def _write_config(self):
     if not self.writer:
@@ -285,9 +304,24 @@ class Run:
   def generation(self) -> int:
     return int(self.state.generation)
 
+  @property
+  def active(self) -> np.ndarray:
+    """(R,) bool: the runs patience has not stopped."""
+    return np.asarray([p.stopped_at is None for p in self.progress])
+
+  @property
+  def done(self) -> bool:
+    """The budget is spent or every run has stopped."""
+    return self.generation >= self.cfg.generations or not self.active.any()
+
+  def _meta(self) -> dict:
+    return {"identity": self.cfg.identity(), "generation": self.generation,
+            "instances": patience_mod.to_json(self.progress)}
+
   def loop(self, on_generation: Callable[[list[dict]], None] | None = None,
            stop_after: int | None = None, time_budget: float | None = None) -> bool:
-    """Run generations until the budget is done.  True if finished.
+    """Run generations until the budget is done or patience has stopped every run.  True if
+    finished.
 
     stop_after: at most this many generations in this call; time_budget: seconds of wall
     time, stopping before a generation that would likely overrun it (each generation is
@@ -296,21 +330,22 @@ class Run:
     done_here = 0
     started = time.perf_counter()
     slowest = 0.0
-    while self.generation < self.cfg.generations:
+    while not self.done:
       if stop_after is not None and done_here >= stop_after:
         return False
       if time_budget is not None and time.perf_counter() - started + 1.5 * slowest > time_budget:
         return False
       t0 = time.perf_counter()
-      state, stats = self.opt.generation(self.state)
+      before = np.asarray(self.state.best_fitness)
+      state, stats = self.opt.generation(self.state, self.active)
       jax.block_until_ready(state)
       wall = time.perf_counter() - t0
       slowest = max(slowest, wall)
       self.state = state
       gen = self.generation
-      rows = _stats_rows(gen, stats, wall, self.cfg, self._so_far_stage)
-      if gen % self.checkpoint_every == 0 or gen == self.cfg.generations:
-        self.ckpt.save(gen, self.state, {"identity": self.cfg.identity(), "generation": gen})
+      rows = _stats_rows(gen, stats, wall, self.cfg, self.progress, before)
+      if gen % self.checkpoint_every == 0 or self.done:
+        self.ckpt.save(gen, self.state, self._meta())
       if self.writer:
         with self.log_path.open("a") as f:
           for row in rows:
@@ -326,6 +361,7 @@ class Run:
     picks = self.opt.select(self.state, [spec.seed + 1000 for spec in self.cfg.runs])
     results = []
     for r, (spec, pick) in enumerate(zip(self.cfg.runs, picks)):
+      p = self.progress[r]
       results.append({
           "robot": self.robot.name,
           "torques": self.robot.torques.name,
@@ -337,6 +373,10 @@ class Run:
           "target_speed": spec.target_speed,
           "seed": spec.seed,
           "generations": self.generation,
+          # which rule ended the instance's search (patience.py), after which generation
+          "stopped_by": patience_mod.PATIENCE if p.stopped_at is not None else patience_mod.GENERATIONS,
+          "stopped_at": self.generation if p.stopped_at is None else p.stopped_at,
+          "patience": self.cfg.patience,
           "popsize": self.cfg.popsize,
           "duration": self.cfg.duration,
           "best_fitness_during_search": float(np.asarray(self.state.best_fitness)[r]),

@@ -17,6 +17,17 @@ A finished sweep folder, `sweeps/<robot>/<name>/`:
 
 Its orbax checkpoints are pruned once it has finished (run.Run.prune_checkpoints).
 
+`--patience N` (default 30, issue 21's rule; 0: off): an instance stops before the generation
+budget once its best so far is at its target (its stage is fitness.TARGET_STAGE; for a
+natural-speed instance, the cost-of-transport stage, fitness.NATURAL_FINAL_STAGE) and has not
+improved for N generations; the sweep ends when every instance has stopped (search/patience.py).
+A stopped instance's CMA-ES state and best are frozen, but its particles are still walked with
+the others (the batch keeps its shape).  Each log line says per instance "status" (running or
+stopped), "stopped_by" ("patience", or "generations" once the budget is spent) and
+"unimproved" (generations since its best so far last improved); best.json, summary.json and
+instances.csv say which rule stopped each instance and after which generation ("stopped_at").
+A sweep folder written before patience existed resumes with it off.
+
 An instance *reached* its target when its nominal walk (the re-evaluated choice, no push)
 did not fall and its average speed after initiation is within the robot's v_margin of the
 target (model.md §11).  Stride length and period come from one recorded, batched replay of
@@ -49,7 +60,7 @@ SUMMARY_COLUMNS = (
     "human_stride_period_sd")
 INSTANCE_COLUMNS = ("target_speed", "seed", "reached", "fell", "fitness", "stage", "average_speed",
                     "cost_of_transport", "distance", "stride_length", "stride_period",
-                    "n_strides", "chosen", "best_file")
+                    "n_strides", "chosen", "stopped_by", "stopped_at", "best_file")
 
 
 # --- names --------------------------------------------------------------------------------
@@ -98,7 +109,9 @@ def generation_summary(rows: list[dict]) -> dict:
   best = np.array([r["best_fitness"] for r in rows])
   flags = [at_target(r) for r in rows]
   with_target = [f for f in flags if f is not None]
+  rules = [r.get("stopped_by") for r in rows if r.get("status") == "stopped"]
   return {"generation": rows[0]["generation"], "instances": len(rows),
+          "stopped": len(rules), "stopped_by": {k: rules.count(k) for k in dict.fromkeys(rules)},
           "best": float(best.max()), "median": float(np.median(best)),
           "best_so_far": max(r["best_so_far"] for r in rows),
           "at_target": sum(with_target), "with_target": len(with_target),
@@ -154,6 +167,7 @@ def summarize(robot, results: list[dict], strides: list[dict]) -> dict:
         "cost_of_transport": m["cost_of_transport"], "distance": m["distance"],
         "stride_length": st["stride_length"], "stride_period": st["stride_period"],
         "n_strides": st["n_strides"], "chosen": res["selection"]["chosen"],
+        "stopped_by": res.get("stopped_by"), "stopped_at": res.get("stopped_at"),
         "score": res["selection"]["scores"][res["selection"]["chosen"]],
         "reevaluated_speeds": [r["average_speed"] for r in res["reevaluations"]],
         "best_file": f"best/{instance_name(res['target_speed'], res['seed'])}.json"})
@@ -177,7 +191,8 @@ def summarize(robot, results: list[dict], strides: list[dict]) -> dict:
     speeds.append(row)
   first = results[0]
   return {"robot": robot.name, "v_margin": v_margin,
-          "generations": first["generations"], "popsize": first["popsize"],
+          "generations": first["generations"], "patience": first.get("patience", 0),
+          "popsize": first["popsize"],
           "duration": first["duration"],
           "scale": {"leg_length": robot.cfg.leg_length, "human_leg_length": robot.human.leg_length,
                     "length": ratios.length, "time": ratios.time, "speed": ratios.speed},
