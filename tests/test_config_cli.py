@@ -159,6 +159,8 @@ BAD_NUMBERS = [
     (["optimize", "--trials", "0"], "--trials 0 is outside [1, 100]"),
     (["optimize", "--trials", "nan"], "Invalid value for '--trials'"),
     (["sweep", "--trials", "101"], "--trials 101 is outside [1, 100]"),
+    (["optimize", "--patience", "-1"], "--patience -1 is outside [0, 1e+06] generations"),
+    (["sweep", "--patience", "2.5"], "Invalid value for '--patience'"),
     (["optimize", "--init", "nowhere.json"], "cannot read parameter file"),
     (["sweep", "--speeds", "0.9:0.5"], "runs backwards"),
     (["sweep", "--speeds", "abc"], "expected LOW:HIGH"),
