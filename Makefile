@@ -15,7 +15,7 @@ OUT ?= out
 export PYTHONUNBUFFERED := 1
 export MUJOCO_GL ?= egl
 
-.PHONY: venv test demo sweep report bench clean
+.PHONY: venv test test-all demo sweep report bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,10 @@ render-deps:
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q tests
+
+# Every per-robot repetition too (tests/conftest.py SLOW): about twice as long as `make test`.
+test-all: $(STAMP)
+	JAXWALK_SLOW_TESTS=1 $(BIN)/python -m pytest -q tests
 
 demo: $(STAMP)
 	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)

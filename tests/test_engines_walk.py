@@ -13,13 +13,12 @@ hundredth of how far the joints themselves move in these 2 s (checked below), so
 dynamics term shows while rounding does not.
 
 Cost: each engine compiles once per robot, about 40 s (planar) and 100 s (mjx) on this
-2-core CPU.  CoMan runs by default; JAXWALK_ENGINE_CHECK=1 runs all four robots (5 min 4 s
+2-core CPU.  CoMan runs by default; JAXWALK_SLOW_TESTS=1 runs all four robots (5 min 4 s
 for the four on this 2-core CPU, 2026-12-17, all within the tolerance).
 """
 
 import dataclasses
 import json
-import os
 
 import jax
 import jax.numpy as jnp
@@ -27,6 +26,7 @@ import numpy as np
 import pytest
 
 from jaxwalk.assembly.config import ROBOTS_DIR
+from conftest import per_robot
 from jaxwalk.assembly.params import as_reflex_params
 from jaxwalk.model.contact import flat_ground
 from jaxwalk.sim import walker
@@ -35,10 +35,7 @@ from jaxwalk.sim.robot import load_robot
 SECONDS = 2.0
 EVERY = 20          # steps between compared samples
 TOLERANCE = 1e-4    # [rad], see the module docstring
-ALL = os.environ.get("JAXWALK_ENGINE_CHECK") == "1"
-ROBOTS = [pytest.param(r, marks=[] if (ALL or r == "coman") else pytest.mark.skip(
-    reason="set JAXWALK_ENGINE_CHECK=1 (about 2.5 min per robot)")) for r in
-    ("coman", "nao", "walkman", "atlas")]
+ROBOTS = per_robot(("coman", "nao", "walkman", "atlas"), ("coman",))   # about 2.5 min per robot
 
 
 def _trajectory(robot, x, n_steps):

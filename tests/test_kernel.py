@@ -1,7 +1,7 @@
 """The one-kernel engine (jaxwalk/sim/kernel.py) against the reference XLA engine.
 
 The kernel runs walker.step through a per-element interpreter of its jaxpr.  Here, on all
-four robots:
+four robots (CoMan only in `make test`, all four with JAXWALK_SLOW_TESTS=1):
 - the interpreter on NumPy lanes (the same code path the kernel traces, no compile) steps
   two walks of different parameters and pushes like the reference engine: accelerations
   of the first step to float32 rounding, joint angles after N_STEPS to 1e-3 rad, and
@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from conftest import per_robot
 from jaxwalk.assembly.params import as_reflex_params
 from jaxwalk.model.contact import Ground, bumps
 from jaxwalk.sim import kernel, rollout, walker
@@ -57,7 +58,7 @@ def _kernel_numpy(robot, rp, states, ground, n):
           kernel.unpack(lay, *(jnp.asarray(a) for a in last)))
 
 
-@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("name", per_robot(ROBOTS, ("coman",)))
 def test_interpreted_step_matches_reference(name):
   robot = load_robot(name)
   rp, states, ground = _setup(robot)
@@ -78,7 +79,7 @@ def test_interpreted_step_matches_reference(name):
   np.testing.assert_array_equal(np.asarray(last.steps_alive), [N_STEPS, N_STEPS])
 
 
-@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("name", per_robot(ROBOTS, ("coman",)))
 def test_kernel_lowers_to_triton(name):
   robot = load_robot(name)
   lay = kernel.layout(robot)

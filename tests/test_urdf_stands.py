@@ -21,12 +21,16 @@ import pytest
 from typer.testing import CliRunner
 
 import visual_check
+from conftest import per_robot
 from jaxwalk import cli
 
 SHARED = pathlib.Path(__file__).resolve().parents[1].parent / "shared"
 EXTRA = sorted(SHARED.glob("robot-urdf*/*/*.urdf"))
 STEPPING = 1.5          # s of walking after initiation
 MIN_STRIKES = 1         # touch-downs after initiation, both feet together
+# `make test` stands these four (3.1, 4.3, 40 and 132 kg; SigmaBan for its +z axes in rotated
+# frames, N1 for its rolled hip pitch); JAXWALK_SLOW_TESTS=1 every one.
+STAND_DEFAULT = ("robotis_op3", "sigmaban", "fourier_n1", "jaxon")
 # Robots the walking model cannot stand, and why.
 EXCLUDED = {
     "bolt": "point feet: its legs have hip and knee pitch only, no ankle (import refuses it)",
@@ -65,7 +69,8 @@ def test_imports_and_is_drawn_joined(imported, robot):
   assert visual_check.disjoint(model) == []
 
 
-@pytest.mark.parametrize("robot", [p.parent.name for p in EXTRA if p.parent.name not in EXCLUDED])
+@pytest.mark.parametrize("robot", per_robot([p.parent.name for p in EXTRA if p.parent.name not in EXCLUDED],
+                                            STAND_DEFAULT))
 def test_stands_through_initiation_and_steps(imported, robot):
   from jaxwalk.assembly.params import load_params_file
   from jaxwalk.sim.robot import load_robot
