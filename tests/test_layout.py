@@ -97,7 +97,7 @@ def test_lanes_accelerations_match_reference(name):
     np.testing.assert_allclose(new[:, c], ref[:, c], rtol=1e-5, atol=2e-5 * scale, err_msg=f"state {c}")
 
 
-@pytest.mark.parametrize("name", per_robot(ROBOTS, ("nao", "coman")))
+@pytest.mark.parametrize("name", per_robot(ROBOTS, ("coman",)))
 def test_shipped_gait_walks_the_same_first_two_seconds(name):
   """2 s (the initiation and the first steps) of the shipped gait, two walks laid out as
   "lanes", against the reference: every joint angle within 1e-3 rad.  ("single", batch 1,

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import DURATION
+from test_sweep import ARGS as SWEEP_ARGS, _log
 from jaxwalk import cli
 from jaxwalk.assembly.config import ConfigError
 from jaxwalk.model import fitness
@@ -88,17 +88,9 @@ def test_option_is_checked_and_old_runs_resume_with_it_off():
 
 # --- a real sweep ---------------------------------------------------------------------------
 
-# test_sweep.py's sweep: 6 instances (natural, 0.5, 0.7 x 2 repeats) of 4 particles.
-ARGS = ["sweep", "--speeds", "0.5,0.7", "--natural", "--repeats", "2", "--popsize", "4",
-        "--duration", str(DURATION), "--reevaluations", "1", "--sigma", "0.05",
-        "--generations", "12", "--patience", "1"]
-
-
-def _log(folder):
-  rows = [json.loads(l) for l in (folder / "log.jsonl").read_text().splitlines()]
-  for r in rows:
-    r.pop("wall_time")
-  return rows
+# test_sweep.py's sweep (6 instances: natural, 0.5, 0.7 x 2 repeats, of 4 particles), so both
+# files share its compiled functions.
+ARGS = SWEEP_ARGS + ["--generations", "12", "--patience", "1"]
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ import json
 
 import pytest
 
+from conftest import SLOW
 from jaxwalk.sim import rollout as R
 from jaxwalk.assembly.config import ROBOTS_DIR
 from jaxwalk.sim.robot import load_robot
@@ -31,7 +32,12 @@ def test_every_robot_with_params_ships_a_natural_gait():
     assert (ROBOTS_DIR / name / "params" / "natural.json").exists(), name
 
 
-@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parents[1].name}/{p.name}")
+# make test replays each robot's natural.json, the gait users get; the files kept beside them
+# for comparison (natural-legacy.json) replay in make test-all (conftest.SLOW).
+@pytest.mark.parametrize("path", [pytest.param(p, marks=[] if (SLOW or p.name == "natural.json")
+                                               else pytest.mark.skip(reason="a kept comparison "
+                                               "file: JAXWALK_SLOW_TESTS=1 (make test-all) replays it"))
+                                  for p in SHIPPED], ids=lambda p: f"{p.parents[1].name}/{p.name}")
 def test_shipped_gait_replays_within_two_percent(path):
   shipped = json.loads(path.read_text())
   for key in ("params", "metrics", "commands", "seed", "generations", "popsize", "device",

@@ -16,6 +16,9 @@ import sys
 import textwrap
 
 import numpy as np
+import pytest
+
+from conftest import SLOW
 
 
 SCRIPT = textwrap.dedent("""
@@ -89,6 +92,8 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.skipif(not SLOW, reason="a fresh process compiling six sharded functions (~2 min "
+                    "of CI's 15): JAXWALK_SLOW_TESTS=1 (make test-all) runs it")
 def test_four_devices_match_one():
   env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
              JAX_PLATFORMS="cpu")

@@ -28,9 +28,9 @@ SHARED = pathlib.Path(__file__).resolve().parents[1].parent / "shared"
 EXTRA = sorted(SHARED.glob("robot-urdf*/*/*.urdf"))
 STEPPING = 1.5          # s of walking after initiation
 MIN_STRIKES = 1         # touch-downs after initiation, both feet together
-# `make test` stands these four (3.1, 4.3, 40 and 132 kg; SigmaBan for its +z axes in rotated
-# frames, N1 for its rolled hip pitch); JAXWALK_SLOW_TESTS=1 every one.
-STAND_DEFAULT = ("robotis_op3", "sigmaban", "fourier_n1", "jaxon")
+# `make test` stands the lightest and the heaviest (3.1 and 132 kg; every one imports and is
+# drawn joined in both); JAXWALK_SLOW_TESTS=1 stands every one.
+STAND_DEFAULT = ("robotis_op3", "jaxon")
 # Robots the walking model cannot stand, and why.
 EXCLUDED = {
     "bolt": "point feet: its legs have hip and knee pitch only, no ankle (import refuses it)",
