@@ -34,12 +34,16 @@ render-deps:
 	  { apt-get update -q >/dev/null && apt-get install -y -q libegl1 libgl1 libosmesa6 >/dev/null; }; \
 	else echo "note: install libegl1 or libosmesa6 for videos"; fi
 
+# Test files spread over WORKERS processes (pytest-xdist, a file per worker so the compiled
+# functions its tests share are built once): the suite is mostly XLA compiles, one core each.
+WORKERS ?= 2
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile tests
 
 # Every per-robot repetition too (tests/conftest.py SLOW): about twice as long as `make test`.
 test-all: $(STAMP)
-	JAXWALK_SLOW_TESTS=1 $(BIN)/python -m pytest -q tests
+	JAXWALK_SLOW_TESTS=1 $(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile tests
 
 demo: $(STAMP)
 	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import SLOW
 from jaxwalk.model import contact
 from jaxwalk.sim import physics
 from jaxwalk.sim import planar
@@ -144,6 +145,8 @@ def test_fence_changes_no_value():
   assert float(out[2]["a"]) == 7.0
 
 
+@pytest.mark.skipif(not SLOW, reason="two fresh processes (~45 s of CI's 15 min): "
+                    "JAXWALK_SLOW_TESTS=1 (make test-all) runs it")
 def test_fences_do_not_change_the_walk():
   """The CPU's fence points (planar.fences) only decide what XLA keeps in memory: 100 steps
   of a walk with and without them give the same state to float32 rounding (over seconds
