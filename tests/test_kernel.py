@@ -13,14 +13,13 @@ The Pallas kernel itself in interpret mode compiles for ~6-9 min on this 2-core 
 CPU on ~15k scalar-vector operations), so that check runs only with JAXWALK_SLOW_TESTS=1.
 """
 
-import os
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from conftest import per_robot
+from conftest import SLOW, per_robot
 from jaxwalk.assembly.params import as_reflex_params
 from jaxwalk.model.contact import Ground, bumps
 from jaxwalk.sim import kernel, rollout, walker
@@ -120,7 +119,7 @@ def test_engine_names_reach_rollout(coman, monkeypatch):
   assert kernel.kernel_config() == kernel.KernelConfig(block=64, k_steps=100)
 
 
-@pytest.mark.skipif(os.environ.get("JAXWALK_SLOW_TESTS") != "1",
+@pytest.mark.skipif(not SLOW,
                     reason="Pallas interpret mode compiles for ~6-9 min on a 2-core CPU")
 def test_pallas_interpret_matches_reference(coman):
   rp, states, ground = _setup(coman)
