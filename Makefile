@@ -39,11 +39,11 @@ render-deps:
 WORKERS ?= 2
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile tests
+	$(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile --durations=15 tests
 
 # Every per-robot repetition too (tests/conftest.py SLOW): about twice as long as `make test`.
 test-all: $(STAMP)
-	JAXWALK_SLOW_TESTS=1 $(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile tests
+	JAXWALK_SLOW_TESTS=1 $(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile --durations=15 tests
 
 demo: $(STAMP)
 	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)
