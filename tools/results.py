@@ -103,6 +103,12 @@ def early_stance_knee(tr):
   return len(rows), float(a[0]), float(a[1]), float(a[2])
 
 
+def _last_start(shipped: dict) -> str:
+  """The newest command of the file's chain that started a search (not a --resume of one)."""
+  starts = [c["command"] for c in shipped.get("commands", []) if "--resume" not in c["command"]]
+  return starts[-1] if starts else "?"
+
+
 def robot_section(name: str, pushes: int) -> str:
   path = ROBOTS_DIR / name / "params" / "natural.json"
   robot = load_robot(name, torques=json.loads(path.read_text()).get("torques") if path.is_file() else None)
@@ -127,9 +133,9 @@ def robot_section(name: str, pushes: int) -> str:
     rep.write_report(robot, x, tmp, duration=60.0, title=name, video=False)
     data = json.loads((pathlib.Path(tmp) / "report.json").read_text())
   m, hs, t = data["metrics"], data["human_scale"], THESIS[name]
-  lines += [f"`robots/{name}/params/natural.json`: {shipped.get('popsize')} particles, "
+  lines += [f"`robots/{name}/params/natural.json` (torques `{robot.torques.name}`): {shipped.get('popsize')} particles, "
             f"{shipped.get('generations')} generations on {shipped.get('device')} "
-            f"({shipped.get('date')}); command: `{shipped['commands'][0]['command'] if shipped.get('commands') else '?'}`", "",
+            f"({shipped.get('date')}); the command that started its last search: `{_last_start(shipped)}`", "",
             "| | jaxwalk (robot) | jaxwalk (human scale) | thesis (robot) |", "|---|---:|---:|---:|",
             f"| speed [m/s] | {_f(m['average_speed'], 3)} | {_f(hs.get('average_speed'), 2)} | {t['speed']} |",
             f"| cost of transport [J/(m kg)] ({R.COT_COUNTS}) | {_f(m['cost_of_transport'])} | | {t['cot']} |",
