@@ -37,13 +37,14 @@ render-deps:
 # Test files spread over WORKERS processes (pytest-xdist, a file per worker so the compiled
 # functions its tests share are built once): the suite is mostly XLA compiles, one core each.
 WORKERS ?= 2
+PYTEST = $(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile --durations=15 tests
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile --durations=15 tests
+	$(PYTEST)
 
 # Every per-robot repetition too (tests/conftest.py SLOW): about twice as long as `make test`.
 test-all: $(STAMP)
-	JAXWALK_SLOW_TESTS=1 $(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile --durations=15 tests
+	JAXWALK_SLOW_TESTS=1 $(PYTEST)
 
 demo: $(STAMP)
 	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)
