@@ -520,6 +520,37 @@ def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', 
 
 
 @app.command()
+def repeats(run_dir: pathlib.Path = typer.Argument(..., help="a run folder of several instances"),
+            pushes: int = typer.Option(8, help="walks with a random initial push"),
+            seed: int = typer.Option(0, help="seed of the pushes"),
+            out: Optional[pathlib.Path] = typer.Option(None, help="write the whole result here (JSON)")):
+  """The instances of one experiment side by side (thesis Fig. 5.1): each one's best over the
+  evaluate set and its gait, the mean and SD over the instances, and which one to ship."""
+  try:
+    check_number("--pushes", pushes, 0, 1000, what="pushed walks")
+    check_seed("--seed", seed)
+    from jaxwalk.analysis import repeats as rp
+    from jaxwalk.sim.robot import load_robot
+    entries = rp.entries_of(run_dir)
+    robot = load_robot(entries[0]["robot"], torques=entries[0].get("torques"))
+  except ConfigError as e:
+    _fail(str(e))
+  result = rp.repeats(robot, entries, pushes=pushes, seed=seed, echo=typer.echo)
+  result["run_dir"] = str(run_dir)
+  typer.echo(f"{robot.name}: {run_dir}, {len(entries)} instances (torques: {robot.torques.name})")
+  typer.echo(rp.table(result))
+  k = result["chosen"]
+  if result["instances"][k]["fell"]:
+    typer.echo(f"\nno instance walks the flat 60 s: nothing to ship")
+  else:
+    typer.echo(f"\nto ship: jaxwalk ship {run_dir} --run {k} --out robots/{robot.name}/params/natural.json")
+  if out is not None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1, default=float) + "\n")
+    typer.echo(f"wrote {out}")
+
+
+@app.command()
 def demo(params: str = typer.Option(f"robots/{DEFAULT_ROBOT}/params/natural.json", help="params JSON or run folder"),
          robot: Optional[str] = typer.Option(None),
          out: pathlib.Path = typer.Option(pathlib.Path("out")),

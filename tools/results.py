@@ -63,7 +63,7 @@ def recorded_walk(robot, x, duration: float = 20.0):
       d["phase_share"][ph] = d["phase_share"].get(ph, 0.0) + v
   for d in effort.values():
     d["time_at_max"] = float(np.mean(d["time_at_max"]))
-  return early_stance_knee(tr), {"muscles": effort, "phase_time": e["phase_time"]}
+  return analysis.early_stance_knee(tr), {"muscles": effort, "phase_time": e["phase_time"]}
 
 
 # Bovi 2011 (shared/human-gait/README.md): contralateral foot-off at 12.8 % and foot-strike at
@@ -84,23 +84,6 @@ def effort_line(effort: dict) -> str:
           " of the time (human " + " / ".join(f"{HUMAN_PHASES[ph]:.0f}%" for ph in ("swing", "single", "double")) +
           "); the leg muscles spend " + " / ".join(f"{100 * phase_energy[ph]:.0f}%" for ph in ("swing", "single", "double")) +
           " of all the energy in them (the rest goes to the arms).")
-
-
-def early_stance_knee(tr):
-  """(strikes, knee at heel strike, flexion within 0.2 s after it, lowest knee angle within
-  0.4 s) averaged over both legs' heel strikes after 4 s of a recorded walk [rad]."""
-  t, q, st, names = tr["time"], tr["qpos"], tr["stance"], list(tr["joint_names"])
-  n02, n04 = (int(round(w / (t[1] - t[0]))) for w in (0.2, 0.4))
-  rows = []
-  for i, side in enumerate("LR"):
-    k = q[:, names.index(f"knee_{side}")]
-    for s in np.where((st[1:, i] == 1) & (st[:-1, i] == 0))[0] + 1:
-      if t[s] >= 4.0 and s + n04 < len(t):
-        rows.append((k[s], k[s:s + n02].max() - k[s], k[s:s + n04].min()))
-  if not rows:
-    return None
-  a = np.mean(rows, axis=0)
-  return len(rows), float(a[0]), float(a[1]), float(a[2])
 
 
 def _last_start(shipped: dict) -> str:

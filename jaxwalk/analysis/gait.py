@@ -481,3 +481,20 @@ def summarize(res: dict, scale: Scale) -> dict:
   # Metabolic power scales as joint power does (force times speed, m sqrt(l)).
   out["human_scale"]["metabolic_per_kg"] = float(human_power(rate, scale)) if has else None
   return out
+
+
+def early_stance_knee(tr):
+  """(strikes, knee at heel strike, flexion within 0.2 s after it, lowest knee angle within
+  0.4 s) averaged over both legs' heel strikes after 4 s of a recorded walk [rad]."""
+  t, q, st, names = tr["time"], tr["qpos"], tr["stance"], list(tr["joint_names"])
+  n02, n04 = (int(round(w / (t[1] - t[0]))) for w in (0.2, 0.4))
+  rows = []
+  for i, side in enumerate("LR"):
+    k = q[:, names.index(f"knee_{side}")]
+    for s in np.where((st[1:, i] == 1) & (st[:-1, i] == 0))[0] + 1:
+      if t[s] >= 4.0 and s + n04 < len(t):
+        rows.append((k[s], k[s:s + n02].max() - k[s], k[s:s + n04].min()))
+  if not rows:
+    return None
+  a = np.mean(rows, axis=0)
+  return len(rows), float(a[0]), float(a[1]), float(a[2])

@@ -1,0 +1,42 @@
+"""jaxwalk repeats: which instance ships, and the mean and SD over instances (no simulation)."""
+
+import math
+
+import pytest
+
+from jaxwalk.analysis import repeats as rp
+
+
+def _row(k, targets, survived, cot, fell=False, speed=1.0):
+  r = {key: None for key, *_ in rp.COLUMNS}
+  r.update(instance=k, targets_survived=targets, survived=survived, cot=cot, fell=fell, speed=speed,
+           walks=16, targets=12, failed=[], finished=True)
+  return r
+
+
+def test_target_conditions_are_the_issues():
+  assert rp.is_target("flat 60 s") and rp.is_target("flat 90 s")
+  assert rp.is_target("push +0.102 m/s") and rp.is_target("slope -2%")
+  assert rp.is_target("bumps 2.2 cm (0.02 L_R)")
+  assert not rp.is_target("bumps 4.4 cm (0.04 L_R)")
+  assert not rp.is_target("bumps 6.6 cm (0.06 L_R)")
+
+
+def test_choose_prefers_targets_then_walks_then_cot():
+  rows = [_row(0, 11, 14, 8.0), _row(1, 12, 12, 12.0), _row(2, 12, 13, 15.0), _row(3, 12, 13, 9.0)]
+  assert rp.choose(rows) == 3
+  rows[3]["fell"] = True          # a fallen nominal walk loses the CoT tie-break
+  assert rp.choose(rows) == 2
+
+
+def test_summary_is_mean_and_sample_sd():
+  rows = [_row(k, 12, 16, c, speed=v) for k, (c, v) in enumerate([(6.0, 0.5), (8.0, 0.7),
+                                                                   (7.0, 0.6), (9.0, 0.8)])]
+  s = rp.summarize(rows)
+  assert s["cot"]["mean"] == pytest.approx(7.5)
+  # sample SD of 6, 7, 8, 9: sqrt(5/3)
+  assert s["cot"]["sd"] == pytest.approx(math.sqrt(5.0 / 3.0))
+  assert s["speed"]["mean"] == pytest.approx(0.65) and s["speed"]["n"] == 4
+  assert s["hip_r"] == {"mean": None, "sd": None, "n": 0}
+  text = rp.table({"instances": rows, "summary": s, "chosen": rp.choose(rows), "pushes": 8, "seed": 0})
+  assert "7.50 +- 1.29" in text and "| 0 (shipped) |" in text
