@@ -39,4 +39,4 @@ def test_summary_is_mean_and_sample_sd():
   assert s["speed"]["mean"] == pytest.approx(0.65) and s["speed"]["n"] == 4
   assert s["hip_r"] == {"mean": None, "sd": None, "n": 0}
   text = rp.table({"instances": rows, "summary": s, "chosen": rp.choose(rows), "pushes": 8, "seed": 0})
-  assert "7.50 +- 1.29" in text and "| 0 (shipped) |" in text
+  assert "7.50 +- 1.29" in text and "| 0 (best) |" in text

@@ -159,7 +159,21 @@ def robot_section(name: str, pushes: int) -> str:
     if r is None or r < 0.9:
       verdict.append(f"{j} correlation {_f(r)} is below 0.9")
   lines += ["Targets missed: " + ("; ".join(verdict) if verdict else "none") + ".", ""]
+  lines += repeats_section(name)
   return "\n".join(lines)
+
+
+def repeats_section(name: str) -> list[str]:
+  """The thesis-scale experiment's instances (issue 21), from the `jaxwalk repeats --out` file
+  kept in docs/provenance/<robot>/natural-repeats.json, when there is one."""
+  path = pathlib.Path(__file__).resolve().parent.parent / "docs" / "provenance" / name / "natural-repeats.json"
+  if not path.is_file():
+    return []
+  from jaxwalk.analysis import repeats as rp
+  result = json.loads(path.read_text())
+  return [f"The four repeats of the thesis-scale experiment (`jaxwalk repeats {result.get('run_dir')}`, "
+          f"kept in `docs/provenance/{name}/natural-repeats.json`; thesis Fig. 5.1 reports its "
+          "four the same way):", "", rp.table(result), ""]
 
 
 def main(argv=None):

@@ -31,7 +31,8 @@ TARGET_CONDITIONS = ("flat", "push", "slope")
 TARGET_BUMP = "(0.02 L_R)"
 
 # The numbers of one instance that get a mean and SD (key, label, unit, digits).
-COLUMNS = (("speed", "speed", "m/s", 3),
+COLUMNS = (("time_walked", "flat walk", "s", 1),
+           ("speed", "speed", "m/s", 3),
            ("cot", "CoT", "J/(m kg)", 2),
            ("ecot", "electrical CoT", "J/(m kg)", 2),
            ("stride_length", "stride length", "m", 3),
@@ -117,11 +118,12 @@ def _cell(v, digits):
 
 
 def table(result: dict) -> str:
-  """Markdown: one row per instance, then mean +- SD (Fig. 5.1's form)."""
+  """Markdown: one row per instance, then mean +- SD (Fig. 5.1's form); "(best)" marks the
+  instance `choose` picks."""
   head = ["instance"] + [f"{label}" + (f" [{unit}]" if unit else "") for _, label, unit, _ in COLUMNS]
   lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * len(COLUMNS)]
   for r in result["instances"]:
-    mark = " (shipped)" if r["instance"] == result["chosen"] else ""
+    mark = " (best)" if r["instance"] == result["chosen"] else ""
     lines.append(f"| {r['instance']}{mark} | " +
                  " | ".join(_cell(r[k], d) for k, _, _, d in COLUMNS) + " |")
   cells = []
@@ -145,5 +147,9 @@ def table(result: dict) -> str:
 
 
 def entries_of(run_dir: str | pathlib.Path) -> list[dict]:
-  from jaxwalk.search.run import snapshot_best
+  """A finished run's re-evaluated results (best.json, even where its last checkpoint was
+  kept), else an unfinished run's best samples so far."""
+  from jaxwalk.search.run import finished_best, snapshot_best
+  if (pathlib.Path(run_dir) / "best.json").is_file():
+    return finished_best(run_dir)
   return snapshot_best(run_dir)
