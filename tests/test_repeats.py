@@ -27,6 +27,9 @@ def test_choose_prefers_targets_then_walks_then_cot():
   assert rp.choose(rows) == 3
   rows[3]["fell"] = True          # a fallen nominal walk loses the CoT tie-break
   assert rp.choose(rows) == 2
+  for k, t in enumerate([4.5, 4.7, 4.6, 4.6]):   # all fall: the longest walk
+    rows[k].update(fell=True, targets_survived=0, survived=0, time_walked=t)
+  assert rp.choose(rows) == 1
 
 
 def test_summary_is_mean_and_sample_sd():

@@ -83,11 +83,12 @@ def instance_row(robot, params, *, pushes: int = 8, seed: int = 0) -> dict:
 
 def choose(instances: list[dict]) -> int:
   """The instance to ship: most target walks survived, then most walks of the whole set,
-  then the lowest cost of transport (a fallen nominal walk last)."""
+  then the lowest cost of transport; where the nominal walk falls, the longest walk."""
   def key(k):
     r = instances[k]
-    cot = r["cot"] if r["cot"] is not None and not r["fell"] else float("inf")
-    return (-r["targets_survived"], -r["survived"], cot)
+    if r["fell"] or r["cot"] is None:
+      return (-r["targets_survived"], -r["survived"], 1, -(r.get("time_walked") or 0.0))
+    return (-r["targets_survived"], -r["survived"], 0, r["cot"])
   return min(range(len(instances)), key=key)
 
 
