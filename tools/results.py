@@ -176,9 +176,31 @@ def repeats_section(name: str) -> list[str]:
           "four the same way):", "", rp.table(result), ""]
 
 
+ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
+
+
+def existing_sections(path: pathlib.Path) -> dict:
+  """{robot: its '## robot' section, up to the next one} of an existing results.md."""
+  if not path.is_file():
+    return {}
+  out, name, lines = {}, None, []
+  for line in path.read_text().splitlines():
+    if line.startswith("## ") and line[3:].strip() in ALL_ROBOTS:
+      if name:
+        out[name] = "\n".join(lines).rstrip("\n") + "\n"
+      name, lines = line[3:].strip(), [line]
+    elif name:
+      lines.append(line)
+  if name:
+    out[name] = "\n".join(lines).rstrip("\n") + "\n"
+  return out
+
+
 def main(argv=None):
   ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-  ap.add_argument("--robots", default="coman,nao,walkman,atlas")
+  ap.add_argument("--robots", default=",".join(ALL_ROBOTS))
+  ap.add_argument("--only", action="store_true",
+                  help="replay only --robots and keep the file's other robots' sections as they are")
   ap.add_argument("--pushes", type=int, default=8)
   ap.add_argument("--out", default=str(pathlib.Path(__file__).resolve().parent.parent / "docs" / "results.md"))
   args = ap.parse_args(argv)
@@ -186,10 +208,17 @@ def main(argv=None):
            f"Written by `python tools/results.py` on {device_description()}, "
            f"{datetime.date.today().isoformat()}.  Every figure is a replay of the shipped "
            "parameter file on flat ground (60 s) or a condition of `jaxwalk evaluate`.", ""]
-  for name in args.robots.split(","):
+  names = args.robots.split(",")
+  out = pathlib.Path(args.out)
+  kept = existing_sections(out) if args.only else {}
+  for name in (ALL_ROBOTS if args.only else names):
+    if args.only and name not in names:
+      if name in kept:
+        parts.append(kept[name])
+      continue
     parts.append(robot_section(name, args.pushes))
     print(f"{name} done", flush=True)
-  pathlib.Path(args.out).write_text("\n".join(parts) + "\n")
+  out.write_text("\n".join(parts) + "\n")
   print(f"wrote {args.out}")
 
 
