@@ -149,9 +149,12 @@ def robot_section(name: str, pushes: int) -> str:
             "\"Torques\").  " + ev.joint_table(table[0]), ""]
   cot = m["cost_of_transport"]
   verdict = [f"{r['condition']} not survived" for r in table
-             if not r["survived"] and (r["condition"].startswith(("flat", "push")) or "0.02 L_R" in r["condition"])]
-  if knee is None or knee[2] < 0.05:
-    verdict.append("no knee flexion in early stance")
+             if not r["survived"] and (r["condition"].startswith(("flat", "push", "slope"))
+                                       or "0.02 L_R" in r["condition"])]
+  # issue 21's targets: at least 0.1 rad of knee flexion in early stance
+  if knee is None or knee[2] < 0.1:
+    verdict.append("early-stance knee flexion " + ("none" if knee is None else f"{knee[2]:.3f} rad") +
+                   " is below 0.1 rad")
   if cot is not None and cot > COT_TARGET[name]:
     verdict.append(f"CoT {cot:.1f} is above the thesis's {COT_TARGET[name]:g}")
   for j in ("hip", "knee"):
@@ -173,7 +176,8 @@ def repeats_section(name: str) -> list[str]:
   result = json.loads(path.read_text())
   return [f"The four repeats of the thesis-scale experiment (`jaxwalk repeats {result.get('run_dir')}`, "
           f"kept in `docs/provenance/{name}/natural-repeats.json`; thesis Fig. 5.1 reports its "
-          "four the same way):", "", rp.table(result), ""]
+          "four the same way; a finished run's folder moves to docs/provenance/<robot>/):", "",
+          rp.table(result), ""]
 
 
 ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
