@@ -82,6 +82,8 @@ def test_params_files(tmp_path):
     (["sweep", "--speeds", "fast"], "expected LOW:HIGH"),
     (["optimize", "--duration", "1"], "longer than"),
     (["optimize", "--resume", "__NOTARUN__"], "not a run folder"),
+    (["repeats", "__NOTARUN__"], "not a readable run folder"),
+    (["repeats", "__NOTARUN__", "--pushes", "-1"], "--pushes"),
 ])
 def test_cli_errors_are_one_line_with_exit_code_2(tmp_path, args, message):
   ps = space(load_robot_config("coman"))
