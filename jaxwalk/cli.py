@@ -573,7 +573,7 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
          mean: bool = typer.Option(False, "--mean", help="take the CMA-ES mean, not the best sample")):
   """Best parameters so far of a (possibly unfinished) run or sweep.
 
-  From the latest checkpoint; of a finished sweep (checkpoints pruned), its re-evaluated result.
+  From the latest checkpoint; of a finished run or sweep, its re-evaluated result (best.json).
   """
   try:
     from jaxwalk.search.run import snapshot_best

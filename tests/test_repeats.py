@@ -43,3 +43,24 @@ def test_summary_is_mean_and_sample_sd():
   assert s["hip_r"] == {"mean": None, "sd": None, "n": 0}
   text = rp.table({"instances": rows, "summary": s, "chosen": rp.choose(rows), "pushes": 8, "seed": 0})
   assert "7.50 +- 1.29" in text and "| 0 (best) |" in text
+
+
+def test_a_finished_run_gives_its_reevaluated_result_despite_its_kept_checkpoint(tmp_path):
+  """optimize keeps its final checkpoint; `jaxwalk best` and `repeats` must still read
+  best.json (a bogus checkpoint folder here would fail any restore)."""
+  import json
+  import shutil
+  from jaxwalk.assembly.config import ROBOTS_DIR
+  from jaxwalk.search.run import snapshot_best
+  src = ROBOTS_DIR.parent / "docs" / "provenance" / "atlas" / "atlas-natural"
+  run = tmp_path / "run"
+  run.mkdir()
+  for name in ("config.json", "best.json"):
+    shutil.copy(src / name, run / name)
+  (run / "checkpoints" / "200").mkdir(parents=True)
+  snaps = snapshot_best(run)
+  best = json.loads((run / "best.json").read_text())["runs"]
+  assert len(snaps) == 4
+  assert [s["params"] for s in snaps] == [b["params"] for b in best]
+  assert all("unfinished" not in s["note"] for s in snaps)
+  assert rp.entries_of(run)[2]["seed"] == 3002

@@ -148,9 +148,6 @@ def table(result: dict) -> str:
 
 
 def entries_of(run_dir: str | pathlib.Path) -> list[dict]:
-  """A finished run's re-evaluated results (best.json, even where its last checkpoint was
-  kept), else an unfinished run's best samples so far."""
-  from jaxwalk.search.run import finished_best, snapshot_best
-  if (pathlib.Path(run_dir) / "best.json").is_file():
-    return finished_best(run_dir)
+  """A finished run's re-evaluated results, else an unfinished run's best samples so far."""
+  from jaxwalk.search.run import snapshot_best
   return snapshot_best(run_dir)

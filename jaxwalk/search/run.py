@@ -88,6 +88,14 @@ def has_checkpoint(run_dir: str | pathlib.Path) -> bool:
   return folder.is_dir() and any(p.name.isdigit() for p in folder.iterdir())
 
 
+def latest_checkpoint_number(run_dir: str | pathlib.Path) -> int:
+  """The newest checkpoint's generation (checkpoint folders are named by it), -1 if none."""
+  folder = pathlib.Path(run_dir) / "checkpoints"
+  if not folder.is_dir():
+    return -1
+  return max((int(p.name) for p in folder.iterdir() if p.name.isdigit()), default=-1)
+
+
 def finished_generation(run_dir: str | pathlib.Path) -> int | None:
   """The generation a finished run (one with best.json) stopped at, else None."""
   try:
@@ -172,7 +180,9 @@ def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> lis
 def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
   """Best parameters so far of each run in a folder, read-only from its latest checkpoint.
 
-  For a run still in progress or stopped before its budget; the folder is not modified.
+  For a run still in progress or stopped before its budget; the folder is not modified.  A
+  finished run (best.json, and no checkpoint past the generation it finished at: optimize
+  keeps its final checkpoint so the budget can be extended) gives its re-evaluated result.
   """
   run_dir = pathlib.Path(run_dir)
   try:
@@ -180,7 +190,8 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
     cfg = config_from_json(saved["config"])
   except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
     raise ConfigError(f"{run_dir}: not a readable run folder ({e})") from None
-  if not has_checkpoint(run_dir) and finished_generation(run_dir) is not None:
+  finished = finished_generation(run_dir)
+  if finished is not None and latest_checkpoint_number(run_dir) <= finished:
     return finished_best(run_dir)
   robot = load_robot(cfg.robot, torques=cfg.torques)
   opt = Optimizer.shared(robot, cfg)
