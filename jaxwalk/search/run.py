@@ -83,17 +83,16 @@ class RunFinished(Exception):
     super().__init__(f"{run_dir} finished at generation {generation}")
 
 
-def has_checkpoint(run_dir: str | pathlib.Path) -> bool:
-  folder = pathlib.Path(run_dir) / "checkpoints"
-  return folder.is_dir() and any(p.name.isdigit() for p in folder.iterdir())
-
-
 def latest_checkpoint_number(run_dir: str | pathlib.Path) -> int:
   """The newest checkpoint's generation (checkpoint folders are named by it), -1 if none."""
   folder = pathlib.Path(run_dir) / "checkpoints"
   if not folder.is_dir():
     return -1
   return max((int(p.name) for p in folder.iterdir() if p.name.isdigit()), default=-1)
+
+
+def has_checkpoint(run_dir: str | pathlib.Path) -> bool:
+  return latest_checkpoint_number(run_dir) >= 0
 
 
 def finished_generation(run_dir: str | pathlib.Path) -> int | None:
