@@ -2,6 +2,7 @@
 
     python bench/bench_rollout.py [--batches 1,100] [--duration 3] [--repeats 5]
                                   [--compare REV | --compare-tree PATH] [--breakdown]
+                                  [--devices 1,2]
 
 Each measurement runs `jaxwalk.sim.rollout.simulate` -- the jitted batched rollout the optimizer
 and the single-rollout API use, early stop included -- on B copies of the robot's shipped
@@ -18,6 +19,10 @@ the same way; --compare-tree PATH uses a copy of an older tree that is already t
 a machine without git history, e.g. the GPU machine).  The table then gives both trees
 and the ratio current/old of simulated walking time per wall-clock second.
 --breakdown adds bench/profile_step.py's per-piece table (batch = the largest) per tree.
+--devices N,M measures the current tree once per device count: N > 1 forces N host devices
+(XLA_FLAGS --xla_force_host_platform_device_count, CPU) and runs the batch as the optimizer
+does, sharding.shard_batch over a 1-axis mesh (each device its B / N walks, in parallel);
+the compared tree runs on 1 device, as its rollout.simulate does.
 Prints Markdown tables last.
 """
 
@@ -38,8 +43,12 @@ REPO = HERE.parent
 
 
 # -- child: one tree, one batch size ------------------------------------------------------
-def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: bool):
+def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: bool,
+           devices: int = 1):
   sys.path.insert(0, root)
+  if devices > 1:   # before jax starts: the host platform's device count is fixed then
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
+                               f" --xla_force_host_platform_device_count={devices}").strip()
   import jax
   import jax.numpy as jnp
   import numpy as np
@@ -51,8 +60,17 @@ def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: b
   params = jnp.asarray(np.tile(x[None], (batch, 1)), jnp.float32)
   n_steps = robot.steps(duration)
 
+  if devices > 1:
+    from jaxwalk.search import sharding
+    sharded = jax.jit(sharding.shard_batch(rollout._simulate_fn(robot, n_steps),
+                                           sharding.make_mesh(devices)))
+    no_push = jnp.zeros((batch,), jnp.float32)
+    simulate = lambda: sharded(params, rollout.flat_ground(), no_push)
+  else:
+    simulate = lambda: rollout.simulate(robot, params, duration=duration)
+
   def run():
-    states = rollout.simulate(robot, params, duration=duration)
+    states = simulate()
     jax.block_until_ready(states)
     return states
 
@@ -61,7 +79,7 @@ def _child(root: str, robot_name: str, batch: int, duration: float, breakdown: b
   first = time.perf_counter() - t0
   walked = int(np.min(np.asarray(states.steps_alive)))
   info = {"first": first, "steps": n_steps, "min_steps_walked": walked, "dt": robot.dt,
-          "jax": jax.__version__, "device": _device(jax)}
+          "jax": jax.__version__, "device": _device(jax), "devices": devices}
   if hasattr(rollout, "_layout"):   # trees from issue 18 on pick a layout per batch size
     info["layout"] = rollout._layout("auto", batch)
   if breakdown:
@@ -90,9 +108,10 @@ def _device(jax) -> str:
 
 # -- parent ---------------------------------------------------------------------------------
 class Child:
-  def __init__(self, root: pathlib.Path, args, batch: int, breakdown: bool):
+  def __init__(self, root: pathlib.Path, args, batch: int, breakdown: bool, devices: int = 1):
     cmd = [sys.executable, str(HERE / "bench_rollout.py"), "--child", str(root), "--robot", args.robot,
-           "--batches", str(batch), "--duration", str(args.duration)] + (["--breakdown"] if breakdown else [])
+           "--batches", str(batch), "--duration", str(args.duration), "--devices", str(devices)] + \
+          (["--breakdown"] if breakdown else [])
     # The tree first, then whatever else the caller's path holds (e.g. carried wheels).
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(root), os.environ.get("PYTHONPATH")])))
     self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
@@ -160,31 +179,37 @@ def main(argv=None):
   ap.add_argument("--compare", metavar="REV", help="also measure this git revision")
   ap.add_argument("--compare-tree", metavar="PATH", help="also measure the tree at PATH")
   ap.add_argument("--breakdown", action="store_true", help="per-piece profile at the largest batch")
+  ap.add_argument("--devices", default="1", help="device counts for the current tree, e.g. 1,2")
   ap.add_argument("--json", metavar="FILE", help="also write every figure to FILE")
   ap.add_argument("--child", metavar="ROOT", help=argparse.SUPPRESS)
   args = ap.parse_args(argv)
   batches = [int(b) for b in args.batches.split(",")]
+  try:
+    device_counts = [int(d) for d in args.devices.split(",")]
+  except ValueError:
+    ap.error(f"--devices {args.devices!r}: expected counts such as 1,2")
   if args.child:
-    return _child(args.child, args.robot, batches[0], args.duration, args.breakdown)
-  if args.duration <= 0 or args.repeats < 1 or any(b < 1 for b in batches):
-    ap.error("--duration, --repeats and every batch must be positive")
+    return _child(args.child, args.robot, batches[0], args.duration, args.breakdown, device_counts[0])
+  if args.duration <= 0 or args.repeats < 1 or any(b < 1 for b in batches) or min(device_counts) < 1:
+    ap.error("--duration, --repeats, every batch and every device count must be positive")
 
-  trees = {"current": REPO}
+  # name -> (tree, device count); "current" is the current tree on the first count.
+  trees = {("current" if i == 0 else f"current@{d}"): (REPO, d) for i, d in enumerate(device_counts)}
   if args.compare:
-    trees[args.compare] = _worktree(args.compare)
+    trees[args.compare] = (_worktree(args.compare), 1)
   elif args.compare_tree:
-    trees[pathlib.Path(args.compare_tree).name] = pathlib.Path(args.compare_tree).resolve()
+    trees[pathlib.Path(args.compare_tree).name] = (pathlib.Path(args.compare_tree).resolve(), 1)
   rows = {name: [] for name in trees}
   breakdowns = {}
   info = {}
   for b in batches:
     deep = args.breakdown and b == max(batches)
     children = {}
-    for name, root in trees.items():   # one at a time: compiles do not overlap
+    for name, (root, devices) in trees.items():   # one at a time: compiles do not overlap
       print(f"batch {b}: compiling {name} ...", file=sys.stderr, flush=True)
-      children[name] = Child(root, args, b, deep)
+      children[name] = Child(root, args, b, deep and devices == 1, devices)
       info[name] = children[name].info
-      if deep:
+      if "breakdown" in children[name].info:
         breakdowns[name] = children[name].info["breakdown"]
     for _ in range(args.repeats):
       for child in children.values():
@@ -200,17 +225,22 @@ def main(argv=None):
   lines = [f"device: {first['device']}; XLA_FLAGS: {os.environ.get('XLA_FLAGS') or '(none)'}; "
            f"jax {first['jax']}; {datetime.date.today().isoformat()}; robot {args.robot}; "
            f"{args.duration:g} s simulated per run, median of {args.repeats} interleaved runs", ""]
-  for name in trees:
-    label = "current tree" if name == "current" else f"{name} ({trees[name]})"
+  for name, (root, devices) in trees.items():
+    label = (f"current tree on {devices} device(s)" if name.startswith("current")
+             else f"{name} ({root}), 1 device")
     lines += _table(f"**{label}**", rows[name]) + [""]
-  if len(trees) == 2:
-    old = [n for n in trees if n != "current"][0]
-    lines += [f"**ratio current / {old}** (simulated walking time per wall-clock second)", "",
+  olds = [n for n in trees if not n.startswith("current")]
+  news = [n for n in trees if n.startswith("current")]
+  pairs = [(new, old) for old in olds for new in news] + [(new, "current") for new in news[1:]]
+  for new, old in pairs:
+    lines += [f"**ratio {new} / {old}** (simulated walking time per wall-clock second)", "",
               "| batch | ratio | compile ratio | CPU-time ratio |", "|---:|---:|---:|---:|"]
-    for new_r, old_r in zip(rows["current"], rows[old]):
+    for new_r, old_r in zip(rows[new], rows[old]):
       lines.append(f"| {new_r['batch']} | {new_r['realtime'] / old_r['realtime']:.2f}x | "
                    f"{new_r['compile'] / max(old_r['compile'], 1e-9):.2f} | "
                    f"{old_r['cpu_per_step_us'] / new_r['cpu_per_step_us']:.2f}x |")
+    lines.append("")
+  if olds:
     layouts = [f"{r['batch']}: {r.get('layout', '?')}" for r in rows["current"]]
     lines += ["", "current tree's layout per batch (rollout._layout): " + ", ".join(layouts)]
     lines.append("")

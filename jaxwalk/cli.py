@@ -651,6 +651,15 @@ def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF 
 
 
 def main():
+  # Before any command touches jax: one host device per core, so a generation's batch is
+  # sharded over every core of a CPU machine (sharding.use_cpu_cores; $JAXWALK_CPU_DEVICES
+  # or XLA_FLAGS choose otherwise).
+  from jaxwalk.search import sharding
+  try:
+    sharding.use_cpu_cores()
+  except ValueError as e:
+    typer.echo(f"error: {e}", err=True)
+    sys.exit(2)
   app()
 
 

@@ -119,3 +119,42 @@ def test_four_devices_match_one():
   assert "P()" in four["sharding"]               # the CMA-ES state stays replicated
   # A checkpoint of the 4-device run restores bit-identically onto 1 device.
   assert out["restored_on_1"] and out["restored_devices"] == 1
+
+
+# -- every core a host device (sharding.use_cpu_cores, called first by the CLI) ------------
+_COUNT = ("from jaxwalk.search import sharding; import jax; "
+          "n = sharding.use_cpu_cores(); print(n, jax.device_count(), sharding.cpu_cores())")
+
+
+def _devices_in_fresh_process(**env_overrides):
+  env = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", "JAXWALK_CPU_DEVICES")}
+  env.update(env_overrides, JAX_PLATFORMS="cpu")
+  proc = subprocess.run([sys.executable, "-c", _COUNT], env=env, capture_output=True, text=True,
+                        timeout=120)
+  return proc
+
+
+def test_one_host_device_per_core_by_default():
+  made, count, cores = _devices_in_fresh_process().stdout.split()
+  assert made == str(cores) and count == cores
+
+
+def test_cpu_device_count_from_the_environment():
+  assert _devices_in_fresh_process(JAXWALK_CPU_DEVICES="3").stdout.split()[:2] == ["3", "3"]
+
+
+def test_an_explicit_xla_flag_is_left_alone():
+  out = _devices_in_fresh_process(XLA_FLAGS="--xla_force_host_platform_device_count=1",
+                                  JAXWALK_CPU_DEVICES="3")
+  assert out.stdout.split()[:2] == ["None", "1"]
+
+
+@pytest.mark.parametrize("value", ["two", "0"])
+def test_a_bad_cpu_device_count_is_one_line_error(value):
+  env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+  env.update(JAXWALK_CPU_DEVICES=value, JAX_PLATFORMS="cpu")
+  proc = subprocess.run([sys.executable, "-m", "jaxwalk.cli", "best", "no-such-run"], env=env,
+                        capture_output=True, text=True, timeout=120)
+  assert proc.returncode == 2
+  assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]
+  assert proc.stderr.startswith("error: JAXWALK_CPU_DEVICES")

@@ -24,6 +24,40 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 AXIS = "particles"
 DEVICES_ENV = "JAXWALK_DEVICES"   # default device count when none is asked for
 DISTRIBUTED_ENV = "JAXWALK_DISTRIBUTED"
+CPU_DEVICES_ENV = "JAXWALK_CPU_DEVICES"   # host devices the CLI makes on a CPU machine
+HOST_COUNT_FLAG = "--xla_force_host_platform_device_count"
+
+
+def cpu_cores() -> int:
+  """The cores this process may run on (its affinity mask where the OS has one)."""
+  try:
+    return len(os.sched_getaffinity(0))
+  except AttributeError:
+    return os.cpu_count() or 1
+
+
+def use_cpu_cores(count: int | None = None) -> int | None:
+  """Make XLA's host platform one device per core, so that a generation's walks, sharded
+  over the mesh, run on every core: XLA runs one device's loop on one thread, and a batch
+  on one host device left the second core of a 2-core machine idle (BENCHMARKS.md, "Every
+  core a device").  Must run before jax creates its backends (the CLI calls it first);
+  afterwards, or where XLA_FLAGS already sets the count, it changes nothing and returns None.
+  count: the device count (default $JAXWALK_CPU_DEVICES, else the cores).  On a GPU machine
+  the host devices exist beside the GPUs and jax.devices() still lists the GPUs."""
+  from jax._src import xla_bridge
+  flags = os.environ.get("XLA_FLAGS", "")
+  if HOST_COUNT_FLAG in flags or xla_bridge.backends_are_initialized():
+    return None
+  if count is None:
+    text = os.environ.get(CPU_DEVICES_ENV, "").strip()
+    try:
+      count = int(text) if text else cpu_cores()
+    except ValueError:
+      raise ValueError(f"{CPU_DEVICES_ENV}={text!r}: expected a device count") from None
+  if count < 1:
+    raise ValueError(f"{CPU_DEVICES_ENV}={count}: expected at least 1 device")
+  os.environ["XLA_FLAGS"] = f"{flags} {HOST_COUNT_FLAG}={count}".strip()
+  return count
 
 
 def init_distributed() -> bool:
