@@ -38,9 +38,9 @@ def cpu_cores() -> int:
 
 def use_cpu_cores(count: int | None = None) -> int | None:
   """Make XLA's host platform one device per core, so that a generation's walks, sharded
-  over the mesh, run on every core: XLA runs one device's loop on one thread, and a batch
-  on one host device left the second core of a 2-core machine idle (BENCHMARKS.md, "Every
-  core a device").  Must run before jax creates its backends (the CLI calls it first);
+  over the mesh, keep every core busy: on one host device XLA overlaps only a step's
+  independent operations, and two devices on a 2-core machine ran 1.10x-1.48x faster at
+  batch 100-1600 (BENCHMARKS.md, "Every core a host device").  Must run before jax creates its backends (the CLI calls it first);
   afterwards, or where XLA_FLAGS already sets the count, it changes nothing and returns None.
   count: the device count (default $JAXWALK_CPU_DEVICES, else the cores).  On a GPU machine
   the host devices exist beside the GPUs and jax.devices() still lists the GPUs."""
