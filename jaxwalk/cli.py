@@ -1,4 +1,4 @@
-"""Command line: `jaxwalk rollout | optimize | sweep | evaluate | report | demo | best | ship | import-urdf`.
+"""Command line: `jaxwalk rollout | optimize | sweep | evaluate | report | repeats | results | demo | best | ship | import-urdf`.
 
 Bad input (an unknown robot, a broken robot.toml, parameters of the wrong length or outside
 their bounds, a params file that is not JSON, a reversed speed range, a number out of its
@@ -548,6 +548,30 @@ def repeats(run_dir: pathlib.Path = typer.Argument(..., help="a run folder of se
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float) + "\n")
     typer.echo(f"wrote {out}")
+
+
+@app.command()
+def results(robots: str = typer.Option("coman,nao,walkman,atlas", help="robots to replay, comma-separated"),
+            only: bool = typer.Option(False, help="replay only --robots and keep the file's other "
+                                                  "robots' sections as they are"),
+            pushes: int = typer.Option(8, help="walks with a random initial push"),
+            out: Optional[pathlib.Path] = typer.Option(None, help="the file to write [docs/results.md]")):
+  """Write docs/results.md: every robot's shipped natural gait replayed next to the thesis's
+  numbers (speed, CoT, strides, human-curve correlations, the evaluate table, the repeats)."""
+  try:
+    check_number("--pushes", pushes, 0, 1000, what="pushed walks")
+    names = [n.strip() for n in robots.split(",") if n.strip()]
+    if not names:
+      raise ConfigError("--robots: name at least one robot")
+    from jaxwalk.analysis import results as res
+    for n in names:
+      res.thesis_figures(n)          # an unknown robot or a bad [thesis] table fails here
+  except ConfigError as e:
+    _fail(str(e))
+  from jaxwalk.search.run import device_description
+  path = res.write(names, device=device_description(), pushes=pushes, only=only,
+                   out=res.DEFAULT_OUT if out is None else out, echo=typer.echo)
+  typer.echo(f"wrote {path}")
 
 
 @app.command()

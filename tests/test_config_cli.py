@@ -84,6 +84,9 @@ def test_params_files(tmp_path):
     (["optimize", "--resume", "__NOTARUN__"], "not a run folder"),
     (["repeats", "__NOTARUN__"], "not a readable run folder"),
     (["repeats", "__NOTARUN__", "--pushes", "-1"], "--pushes"),
+    (["results", "--robots", "coman,asimo"], "unknown robot 'asimo'"),
+    (["results", "--robots", ","], "name at least one robot"),
+    (["results", "--pushes", "-1"], "--pushes"),
 ])
 def test_cli_errors_are_one_line_with_exit_code_2(tmp_path, args, message):
   ps = space(load_robot_config("coman"))

@@ -1,49 +1,58 @@
-"""Write docs/results.md: every robot's shipped natural gait next to the thesis's numbers.
-
-    python tools/results.py [--robots coman,nao,walkman,atlas] [--pushes 8]
+"""docs/results.md: every robot's shipped natural gait next to the thesis's numbers
+(`jaxwalk results`).
 
 For each robot with robots/<robot>/params/natural.json: the 60 s replay's speed, cost of
 transport, stride length and period (robot and human scale, docs/model.md §12, from the gait
 report's analysis), share of walking time on each joint's stop, the correlation of its hip,
 knee and ankle angle curves with the human means (Bovi 2011), its `jaxwalk evaluate` table,
-and the thesis's figures (model.md §12).  Robots without a shipped gait are listed with what
-their search reached.  Every number printed comes from a replay made by this script on the
-machine it runs on; the date and device are written at the top.
-
-Not a jaxwalk command: it writes one of this repository's documents (docs/results.md).
+the four repeats of its thesis-scale experiment where `jaxwalk repeats --out` kept them in
+docs/provenance/<robot>/natural-repeats.json, and the thesis's figures (robot.toml
+`[thesis]`, model.md §12).  Robots without a shipped gait are listed with what Geyer & Herr's
+values do.  Every number printed comes from a replay made on the machine it runs on.
 """
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
-import os
 import pathlib
-import sys
 import tempfile
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+from jaxwalk.analysis import evaluate as ev
+from jaxwalk.analysis import gait as analysis
+from jaxwalk.analysis import report as rep
+from jaxwalk.assembly.config import ROBOTS_DIR, ConfigError, resolve_robot_dir
+from jaxwalk.assembly.params import load_params_file
+from jaxwalk.sim import rollout as R
+from jaxwalk.sim.robot import load_robot
 
-from jaxwalk.analysis import gait as analysis  # noqa: E402
-from jaxwalk.analysis import evaluate as ev  # noqa: E402
-from jaxwalk.analysis import report as rep  # noqa: E402
-from jaxwalk.sim import rollout as R  # noqa: E402
-from jaxwalk.assembly.config import ROBOTS_DIR  # noqa: E402
-from jaxwalk.assembly.params import load_params_file  # noqa: E402
-from jaxwalk.sim.robot import load_robot  # noqa: E402
-from jaxwalk.search.run import device_description  # noqa: E402
+DOCS_DIR = ROBOTS_DIR.parent / "docs"
+DEFAULT_OUT = DOCS_DIR / "results.md"
+ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
+THESIS_TEXT = ("speed", "cost_of_transport", "stride_length", "stride_period")
 
-# docs/model.md §12, natural speed, three stages (cluster figures in brackets).
-THESIS = {
-    "nao": {"speed": "0.45", "cot": "~20", "stride": "-", "period": "0.97"},
-    "coman": {"speed": "~0.8", "cot": "~6", "stride": "-", "period": "1.19"},
-    "walkman": {"speed": "0.8 (0.95)", "cot": "~10", "stride": "1.4 (1.9)", "period": "1.73 (1.87)"},
-    "atlas": {"speed": "1.05 (0.95)", "cot": "~7", "stride": "1.65 (1.55)", "period": "1.52 (1.64)"},
-}
-COT_TARGET = {"nao": 20.0, "coman": 6.0, "walkman": 10.0, "atlas": 7.0}
+
+def thesis_figures(name: str) -> dict:
+  """robot.toml's [thesis] table: the thesis's natural-speed results for this robot as
+  printed (strings such as "~6" or "0.8 (0.95)"; "-" where it gives none) and cot_target,
+  the cost of transport issue 21 holds the shipped gait to (None where the table is absent,
+  e.g. an imported robot)."""
+  import tomllib
+  path = resolve_robot_dir(name) / "robot.toml"
+  table = tomllib.loads(path.read_text()).get("thesis", {})
+  out = {}
+  for key in THESIS_TEXT:
+    value = table.get(key, "-")
+    if not isinstance(value, str):
+      raise ConfigError(f"{path} [thesis]: {key}: expected the thesis's figure as text, got {value!r}")
+    out[key] = value
+  target = table.get("cot_target")
+  if target is not None and (isinstance(target, bool) or not isinstance(target, (int, float)) or target <= 0):
+    raise ConfigError(f"{path} [thesis]: cot_target: expected a positive number, got {target!r}")
+  out["cot_target"] = None if target is None else float(target)
+  return out
 
 
 def _f(x, digits=2):
@@ -93,6 +102,7 @@ def _last_start(shipped: dict) -> str:
 
 
 def robot_section(name: str, pushes: int) -> str:
+  """The '## name' section: the shipped natural gait's replay, analysis and robustness."""
   path = ROBOTS_DIR / name / "params" / "natural.json"
   robot = load_robot(name, torques=json.loads(path.read_text()).get("torques") if path.is_file() else None)
   lines = [f"## {name}", ""]
@@ -115,17 +125,17 @@ def robot_section(name: str, pushes: int) -> str:
   with tempfile.TemporaryDirectory() as tmp:
     rep.write_report(robot, x, tmp, duration=60.0, title=name, video=False)
     data = json.loads((pathlib.Path(tmp) / "report.json").read_text())
-  m, hs, t = data["metrics"], data["human_scale"], THESIS[name]
+  m, hs, t = data["metrics"], data["human_scale"], thesis_figures(name)
   lines += [f"`robots/{name}/params/natural.json` (torques `{robot.torques.name}`): {shipped.get('popsize')} particles, "
             f"{shipped.get('generations')} generations on {shipped.get('device')} "
             f"({shipped.get('date')}); the command that started its last search: `{_last_start(shipped)}`", "",
             "| | jaxwalk (robot) | jaxwalk (human scale) | thesis (robot) |", "|---|---:|---:|---:|",
             f"| speed [m/s] | {_f(m['average_speed'], 3)} | {_f(hs.get('average_speed'), 2)} | {t['speed']} |",
-            f"| cost of transport [J/(m kg)] ({R.COT_COUNTS}) | {_f(m['cost_of_transport'])} | | {t['cot']} |",
+            f"| cost of transport [J/(m kg)] ({R.COT_COUNTS}) | {_f(m['cost_of_transport'])} | | {t['cost_of_transport']} |",
             f"| electrical cost of transport [J/(m kg)] ({R.ECOT_COUNTS}) | "
             f"{_f(m.get('electrical_cost_of_transport'))} | | |",
-            f"| stride length [m] | {_f(data['stride_length']['mean'], 3)} | {_f(hs['stride_length'])} | {t['stride']} |",
-            f"| stride period [s] | {_f(data['stride_period']['mean'], 3)} | {_f(hs['stride_period'])} | {t['period']} |",
+            f"| stride length [m] | {_f(data['stride_length']['mean'], 3)} | {_f(hs['stride_length'])} | {t['stride_length']} |",
+            f"| stride period [s] | {_f(data['stride_period']['mean'], 3)} | {_f(hs['stride_period'])} | {t['stride_period']} |",
             f"| distance in 60 s [m] | {_f(m['distance'])} | | |", ""]
   stops = m.get("stops", {})
   on = {j: v for j, v in stops.items() if v["share"] > 0}
@@ -155,8 +165,8 @@ def robot_section(name: str, pushes: int) -> str:
   if knee is None or knee[2] < 0.1:
     verdict.append("early-stance knee flexion " + ("none" if knee is None else f"{knee[2]:.3f} rad") +
                    " is below 0.1 rad")
-  if cot is not None and cot > COT_TARGET[name]:
-    verdict.append(f"CoT {cot:.1f} is above the thesis's {COT_TARGET[name]:g}")
+  if cot is not None and t["cot_target"] is not None and cot > t["cot_target"]:
+    verdict.append(f"CoT {cot:.1f} is above the thesis's {t['cot_target']:g}")
   for j in ("hip", "knee"):
     r = corr.get(j, {}).get("correlation")
     if r is None or r < 0.9:
@@ -169,7 +179,7 @@ def robot_section(name: str, pushes: int) -> str:
 def repeats_section(name: str) -> list[str]:
   """The thesis-scale experiment's instances (issue 21), from the `jaxwalk repeats --out` file
   kept in docs/provenance/<robot>/natural-repeats.json, when there is one."""
-  path = pathlib.Path(__file__).resolve().parent.parent / "docs" / "provenance" / name / "natural-repeats.json"
+  path = DOCS_DIR / "provenance" / name / "natural-repeats.json"
   if not path.is_file():
     return []
   from jaxwalk.analysis import repeats as rp
@@ -178,9 +188,6 @@ def repeats_section(name: str) -> list[str]:
           f"kept in `docs/provenance/{name}/natural-repeats.json`; thesis Fig. 5.1 reports its "
           "four the same way; a finished run's folder moves to docs/provenance/<robot>/):", "",
           rp.table(result), ""]
-
-
-ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
 
 
 def existing_sections(path: pathlib.Path) -> dict:
@@ -200,31 +207,24 @@ def existing_sections(path: pathlib.Path) -> dict:
   return out
 
 
-def main(argv=None):
-  ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-  ap.add_argument("--robots", default=",".join(ALL_ROBOTS))
-  ap.add_argument("--only", action="store_true",
-                  help="replay only --robots and keep the file's other robots' sections as they are")
-  ap.add_argument("--pushes", type=int, default=8)
-  ap.add_argument("--out", default=str(pathlib.Path(__file__).resolve().parent.parent / "docs" / "results.md"))
-  args = ap.parse_args(argv)
+def write(names, *, device: str, pushes: int = 8, only: bool = False,
+          out: pathlib.Path = DEFAULT_OUT, echo=print) -> pathlib.Path:
+  """Replay `names` and write `out`; only=True keeps the other robots' sections of an
+  existing file as they are (one robot's gait shipped, the others unchanged)."""
+  out = pathlib.Path(out)
   parts = ["# Results: the shipped gaits next to the thesis", "",
-           f"Written by `python tools/results.py` on {device_description()}, "
-           f"{datetime.date.today().isoformat()}.  Every figure is a replay of the shipped "
-           "parameter file on flat ground (60 s) or a condition of `jaxwalk evaluate`.", ""]
-  names = args.robots.split(",")
-  out = pathlib.Path(args.out)
-  kept = existing_sections(out) if args.only else {}
-  for name in (ALL_ROBOTS if args.only else names):
-    if args.only and name not in names:
+           f"Written by `jaxwalk results` on {device}, {datetime.date.today().isoformat()}.  Every "
+           "figure is a replay of the shipped parameter file on flat ground (60 s) or a condition "
+           "of `jaxwalk evaluate`.", ""]
+  kept = existing_sections(out) if only else {}
+  order = list(ALL_ROBOTS) + [n for n in names if n not in ALL_ROBOTS]
+  for name in (order if only else names):
+    if only and name not in names:
       if name in kept:
         parts.append(kept[name])
       continue
-    parts.append(robot_section(name, args.pushes))
-    print(f"{name} done", flush=True)
+    parts.append(robot_section(name, pushes))
+    echo(f"{name} done")
+  out.parent.mkdir(parents=True, exist_ok=True)
   out.write_text("\n".join(parts) + "\n")
-  print(f"wrote {args.out}")
-
-
-if __name__ == "__main__":
-  main()
+  return out

@@ -1,0 +1,63 @@
+"""jaxwalk results: the thesis's figures come from each robot's robot.toml (checked against
+docs/model.md §12's table by hand), a bad [thesis] table is a one-line error, and --only keeps
+the other robots' sections of an existing file (no simulation)."""
+
+import pathlib
+import shutil
+
+import pytest
+
+from jaxwalk.analysis import results as res
+from jaxwalk.assembly.config import ROBOTS_DIR, ConfigError
+
+
+@pytest.mark.parametrize("name, speed, cot, stride, period, target", [
+    ("nao", "0.45", "~20", "-", "0.97", 20.0),
+    ("coman", "~0.8", "~6", "-", "1.19", 6.0),
+    ("walkman", "0.8 (0.95)", "~10", "1.4 (1.9)", "1.73 (1.87)", 10.0),
+    ("atlas", "1.05 (0.95)", "~7", "1.65 (1.55)", "1.52 (1.64)", 7.0),
+])
+def test_thesis_figures_are_model_md_section_12(name, speed, cot, stride, period, target):
+  t = res.thesis_figures(name)
+  assert (t["speed"], t["cost_of_transport"], t["stride_length"], t["stride_period"]) == \
+      (speed, cot, stride, period)
+  assert t["cot_target"] == target
+
+
+def _robot_copy(tmp_path, thesis: str) -> pathlib.Path:
+  folder = tmp_path / "bot"
+  shutil.copytree(ROBOTS_DIR / "coman", folder, ignore=shutil.ignore_patterns("params"))
+  toml = folder / "robot.toml"
+  text = toml.read_text()
+  toml.write_text(text[:text.index("[thesis]")] + thesis)
+  return folder
+
+
+def test_a_robot_without_thesis_figures_prints_dashes(tmp_path):
+  t = res.thesis_figures(str(_robot_copy(tmp_path, "")))
+  assert t == {"speed": "-", "cost_of_transport": "-", "stride_length": "-", "stride_period": "-",
+               "cot_target": None}
+
+
+@pytest.mark.parametrize("table, message", [
+    ('[thesis]\nspeed = 0.8\n', "speed: expected the thesis's figure as text"),
+    ('[thesis]\ncot_target = -6\n', "cot_target: expected a positive number"),
+    ('[thesis]\ncot_target = "six"\n', "cot_target: expected a positive number"),
+])
+def test_a_bad_thesis_table_names_the_key(tmp_path, table, message):
+  with pytest.raises(ConfigError, match=message):
+    res.thesis_figures(str(_robot_copy(tmp_path, table)))
+
+
+def test_only_keeps_the_other_sections(tmp_path):
+  out = tmp_path / "results.md"
+  out.write_text("# Results\n\nheader\n\n## coman\n\nold coman\n\n## nao\n\nold nao\n| a | b |\n\n"
+                 "## atlas\n\nold atlas\n")
+  kept = res.existing_sections(out)
+  assert set(kept) == {"coman", "nao", "atlas"}
+  assert kept["nao"] == "## nao\n\nold nao\n| a | b |\n"
+  # nothing to replay: every robot named is kept, in the file's robot order
+  res.write([], device="test", only=True, out=out, echo=lambda *_: None)
+  text = out.read_text()
+  assert "Written by `jaxwalk results` on test" in text
+  assert text.index("old coman") < text.index("old nao") < text.index("old atlas")
