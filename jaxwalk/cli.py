@@ -675,9 +675,8 @@ def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF 
 
 
 def main():
-  # Before any command touches jax: one host device per core, so a generation's batch is
-  # sharded over every core of a CPU machine (sharding.use_cpu_cores; $JAXWALK_CPU_DEVICES
-  # or XLA_FLAGS choose otherwise).
+  # Before any command touches jax: $JAXWALK_CPU_DEVICES host devices, so a generation's
+  # batch is sharded over the cores of a CPU machine (sharding.use_cpu_cores; opt-in).
   from jaxwalk.search import sharding
   try:
     sharding.use_cpu_cores()

@@ -121,7 +121,7 @@ def test_four_devices_match_one():
   assert out["restored_on_1"] and out["restored_devices"] == 1
 
 
-# -- every core a host device (sharding.use_cpu_cores, called first by the CLI) ------------
+# -- host devices on request (sharding.use_cpu_cores, called first by the CLI) ------------
 _COUNT = ("from jaxwalk.search import sharding; import jax; "
           "n = sharding.use_cpu_cores(); print(n, jax.device_count(), sharding.cpu_cores())")
 
@@ -134,9 +134,9 @@ def _devices_in_fresh_process(**env_overrides):
   return proc
 
 
-def test_one_host_device_per_core_by_default():
+def test_one_host_device_unless_asked():
   made, count, cores = _devices_in_fresh_process().stdout.split()
-  assert made == str(cores) and count == cores
+  assert made == "None" and count == "1"
 
 
 def test_cpu_device_count_from_the_environment():

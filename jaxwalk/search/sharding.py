@@ -24,7 +24,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 AXIS = "particles"
 DEVICES_ENV = "JAXWALK_DEVICES"   # default device count when none is asked for
 DISTRIBUTED_ENV = "JAXWALK_DISTRIBUTED"
-CPU_DEVICES_ENV = "JAXWALK_CPU_DEVICES"   # host devices the CLI makes on a CPU machine
+CPU_DEVICES_ENV = "JAXWALK_CPU_DEVICES"   # host devices the CLI makes (opt-in)
 HOST_COUNT_FLAG = "--xla_force_host_platform_device_count"
 
 
@@ -37,21 +37,25 @@ def cpu_cores() -> int:
 
 
 def use_cpu_cores(count: int | None = None) -> int | None:
-  """Make XLA's host platform one device per core, so that a generation's walks, sharded
-  over the mesh, keep every core busy: on one host device XLA overlaps only a step's
-  independent operations, and two devices on a 2-core machine ran 1.10x-1.48x faster at
-  batch 100-1600 (BENCHMARKS.md, "Every core a host device").  Must run before jax creates its backends (the CLI calls it first);
-  afterwards, or where XLA_FLAGS already sets the count, it changes nothing and returns None.
-  count: the device count (default $JAXWALK_CPU_DEVICES, else the cores).  On a GPU machine
-  the host devices exist beside the GPUs and jax.devices() still lists the GPUs."""
+  """Make XLA's host platform `count` devices (default $JAXWALK_CPU_DEVICES; unset: leave
+  jax's one), so that a generation's walks, sharded over the mesh, keep more cores busy: on
+  one host device XLA overlaps only a step's independent operations, and two devices on a
+  2-core machine ran 1.10x-1.48x faster at batch 100-1600 (BENCHMARKS.md, "Every core a host
+  device").  Not the default: with 1000 walks per device (a CoMan sweep's 2000 on two) the
+  first generation hung, every XLA thread waiting for work (BENCHMARKS.md).  Must run before
+  jax creates its backends (the CLI calls it first); afterwards, or where XLA_FLAGS already
+  sets the count, it changes nothing and returns None.  On a GPU machine the host devices
+  exist beside the GPUs and jax.devices() still lists the GPUs."""
   from jax._src import xla_bridge
   flags = os.environ.get("XLA_FLAGS", "")
   if HOST_COUNT_FLAG in flags or xla_bridge.backends_are_initialized():
     return None
   if count is None:
     text = os.environ.get(CPU_DEVICES_ENV, "").strip()
+    if not text:
+      return None
     try:
-      count = int(text) if text else cpu_cores()
+      count = int(text)
     except ValueError:
       raise ValueError(f"{CPU_DEVICES_ENV}={text!r}: expected a device count") from None
   if count < 1:
