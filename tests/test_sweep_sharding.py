@@ -123,7 +123,7 @@ def test_four_devices_match_one():
 
 # -- host devices on request (sharding.use_cpu_cores, called first by the CLI) ------------
 _COUNT = ("from jaxwalk.search import sharding; import jax; "
-          "n = sharding.use_cpu_cores(); print(n, jax.device_count(), sharding.cpu_cores())")
+          "n = sharding.use_cpu_cores(); print(n, jax.device_count())")
 
 
 def _devices_in_fresh_process(**env_overrides):
@@ -135,7 +135,7 @@ def _devices_in_fresh_process(**env_overrides):
 
 
 def test_one_host_device_unless_asked():
-  made, count, cores = _devices_in_fresh_process().stdout.split()
+  made, count = _devices_in_fresh_process().stdout.split()
   assert made == "None" and count == "1"
 
 

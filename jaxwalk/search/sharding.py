@@ -28,12 +28,15 @@ CPU_DEVICES_ENV = "JAXWALK_CPU_DEVICES"   # host devices the CLI makes (opt-in)
 HOST_COUNT_FLAG = "--xla_force_host_platform_device_count"
 
 
-def cpu_cores() -> int:
-  """The cores this process may run on (its affinity mask where the OS has one)."""
+def _count_from_env(name: str) -> int | None:
+  """The device count $name gives, None where it is unset or empty."""
+  text = os.environ.get(name, "").strip()
+  if not text:
+    return None
   try:
-    return len(os.sched_getaffinity(0))
-  except AttributeError:
-    return os.cpu_count() or 1
+    return int(text)
+  except ValueError:
+    raise ValueError(f"{name}={text!r}: expected a device count") from None
 
 
 def use_cpu_cores(count: int | None = None) -> int | None:
@@ -51,13 +54,9 @@ def use_cpu_cores(count: int | None = None) -> int | None:
   if HOST_COUNT_FLAG in flags or xla_bridge.backends_are_initialized():
     return None
   if count is None:
-    text = os.environ.get(CPU_DEVICES_ENV, "").strip()
-    if not text:
+    count = _count_from_env(CPU_DEVICES_ENV)
+    if count is None:
       return None
-    try:
-      count = int(text)
-    except ValueError:
-      raise ValueError(f"{CPU_DEVICES_ENV}={text!r}: expected a device count") from None
   if count < 1:
     raise ValueError(f"{CPU_DEVICES_ENV}={count}: expected at least 1 device")
   os.environ["XLA_FLAGS"] = f"{flags} {HOST_COUNT_FLAG}={count}".strip()
@@ -85,13 +84,9 @@ def device_count(devices: int | None = None) -> int:
   """How many devices a run uses: `devices`, else $JAXWALK_DEVICES, else all visible."""
   available = jax.device_count()
   if devices is None:
-    text = os.environ.get(DEVICES_ENV, "").strip()
-    if not text:
+    devices = _count_from_env(DEVICES_ENV)
+    if devices is None:
       return available
-    try:
-      devices = int(text)
-    except ValueError:
-      raise ValueError(f"{DEVICES_ENV}={text!r}: expected a device count") from None
   if not 1 <= devices <= available:
     raise ValueError(f"{devices} devices asked for, {available} visible "
                      f"({jax.devices()[0].platform})")
