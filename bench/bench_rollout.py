@@ -2,7 +2,7 @@
 
     python bench/bench_rollout.py [--batches 1,100] [--duration 3] [--repeats 5]
                                   [--compare REV | --compare-tree PATH] [--breakdown]
-                                  [--devices 1,2]
+                                  [--devices 1,2] [--flags "A;B"]
 
 Each measurement runs `jaxwalk.sim.rollout.simulate` -- the jitted batched rollout the optimizer
 and the single-rollout API use, early stop included -- on B copies of the robot's shipped
@@ -23,6 +23,8 @@ and the ratio current/old of simulated walking time per wall-clock second.
 (XLA_FLAGS --xla_force_host_platform_device_count, CPU) and runs the batch as the optimizer
 does, sharding.shard_batch over a 1-axis mesh (each device its B / N walks, in parallel);
 the compared tree runs on 1 device, as its rollout.simulate does.
+--flags="F1;F2" also measures the current tree (first device count) under each XLA_FLAGS
+set Fi, added to the caller's, e.g. "--xla_cpu_use_fusion_emitters=false;--xla_cpu_enable_fast_math=true".
 Prints Markdown tables last.
 """
 
@@ -108,12 +110,15 @@ def _device(jax) -> str:
 
 # -- parent ---------------------------------------------------------------------------------
 class Child:
-  def __init__(self, root: pathlib.Path, args, batch: int, breakdown: bool, devices: int = 1):
+  def __init__(self, root: pathlib.Path, args, batch: int, breakdown: bool, devices: int = 1,
+               flags: str = ""):
     cmd = [sys.executable, str(HERE / "bench_rollout.py"), "--child", str(root), "--robot", args.robot,
            "--batches", str(batch), "--duration", str(args.duration), "--devices", str(devices)] + \
           (["--breakdown"] if breakdown else [])
     # The tree first, then whatever else the caller's path holds (e.g. carried wheels).
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(root), os.environ.get("PYTHONPATH")])))
+    if flags:
+      env["XLA_FLAGS"] = " ".join(filter(None, [os.environ.get("XLA_FLAGS"), flags]))
     self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                                  env=env, cwd=str(root))
     self.info = self._read()
@@ -180,6 +185,7 @@ def main(argv=None):
   ap.add_argument("--compare-tree", metavar="PATH", help="also measure the tree at PATH")
   ap.add_argument("--breakdown", action="store_true", help="per-piece profile at the largest batch")
   ap.add_argument("--devices", default="1", help="device counts for the current tree, e.g. 1,2")
+  ap.add_argument("--flags", default="", help='XLA_FLAGS sets for the current tree, ";"-separated')
   ap.add_argument("--json", metavar="FILE", help="also write every figure to FILE")
   ap.add_argument("--child", metavar="ROOT", help=argparse.SUPPRESS)
   args = ap.parse_args(argv)
@@ -193,21 +199,23 @@ def main(argv=None):
   if args.duration <= 0 or args.repeats < 1 or any(b < 1 for b in batches) or min(device_counts) < 1:
     ap.error("--duration, --repeats, every batch and every device count must be positive")
 
-  # name -> (tree, device count); "current" is the current tree on the first count.
-  trees = {("current" if i == 0 else f"current@{d}"): (REPO, d) for i, d in enumerate(device_counts)}
+  # name -> (tree, device count, XLA flags); "current+Fi" the current tree under flag set Fi.
+  trees = {("current" if i == 0 else f"current@{d}"): (REPO, d, "") for i, d in enumerate(device_counts)}
+  for f in filter(None, (f.strip() for f in args.flags.split(";"))):
+    trees[f"current+{f.replace('--xla_cpu_', '').replace('--xla_', '')}"] = (REPO, device_counts[0], f)
   if args.compare:
-    trees[args.compare] = (_worktree(args.compare), 1)
+    trees[args.compare] = (_worktree(args.compare), 1, "")
   elif args.compare_tree:
-    trees[pathlib.Path(args.compare_tree).name] = (pathlib.Path(args.compare_tree).resolve(), 1)
+    trees[pathlib.Path(args.compare_tree).name] = (pathlib.Path(args.compare_tree).resolve(), 1, "")
   rows = {name: [] for name in trees}
   breakdowns = {}
   info = {}
   for b in batches:
     deep = args.breakdown and b == max(batches)
     children = {}
-    for name, (root, devices) in trees.items():   # one at a time: compiles do not overlap
+    for name, (root, devices, flags) in trees.items():   # one at a time: compiles do not overlap
       print(f"batch {b}: compiling {name} ...", file=sys.stderr, flush=True)
-      children[name] = Child(root, args, b, deep and devices == 1, devices)
+      children[name] = Child(root, args, b, deep and devices == 1 and not flags, devices, flags)
       info[name] = children[name].info
       if "breakdown" in children[name].info:
         breakdowns[name] = children[name].info["breakdown"]
@@ -225,9 +233,9 @@ def main(argv=None):
   lines = [f"device: {first['device']}; XLA_FLAGS: {os.environ.get('XLA_FLAGS') or '(none)'}; "
            f"jax {first['jax']}; {datetime.date.today().isoformat()}; robot {args.robot}; "
            f"{args.duration:g} s simulated per run, median of {args.repeats} interleaved runs", ""]
-  for name, (root, devices) in trees.items():
-    label = (f"current tree on {devices} device(s)" if name.startswith("current")
-             else f"{name} ({root}), 1 device")
+  for name, (root, devices, flags) in trees.items():
+    label = (f"current tree on {devices} device(s)" + (f", XLA_FLAGS += {flags}" if flags else "")
+             if name.startswith("current") else f"{name} ({root}), 1 device")
     lines += _table(f"**{label}**", rows[name]) + [""]
   olds = [n for n in trees if not n.startswith("current")]
   news = [n for n in trees if n.startswith("current")]

@@ -675,8 +675,8 @@ def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF 
 
 
 def main():
-  # Before any command touches jax: $JAXWALK_CPU_DEVICES host devices, so a generation's
-  # batch is sharded over the cores of a CPU machine (sharding.use_cpu_cores; opt-in).
+  # Before any command touches jax: host devices ($JAXWALK_CPU_DEVICES, default 2), so a
+  # generation's batch is sharded over the cores of a CPU machine (sharding.use_cpu_cores).
   from jaxwalk.search import sharding
   try:
     sharding.use_cpu_cores()

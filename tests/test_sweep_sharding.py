@@ -121,7 +121,7 @@ def test_four_devices_match_one():
   assert out["restored_on_1"] and out["restored_devices"] == 1
 
 
-# -- host devices on request (sharding.use_cpu_cores, called first by the CLI) ------------
+# -- host devices (sharding.use_cpu_cores, called first by the CLI) -----------------------
 _COUNT = ("from jaxwalk.search import sharding; import jax; "
           "n = sharding.use_cpu_cores(); print(n, jax.device_count())")
 
@@ -134,9 +134,51 @@ def _devices_in_fresh_process(**env_overrides):
   return proc
 
 
-def test_one_host_device_unless_asked():
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="the default needs 2 cores")
+def test_two_host_devices_by_default():
   made, count = _devices_in_fresh_process().stdout.split()
+  assert made == "2" and count == "2"
+
+
+def test_one_host_device_when_asked():
+  made, count = _devices_in_fresh_process(JAXWALK_CPU_DEVICES="1").stdout.split()
   assert made == "None" and count == "1"
+
+
+# With two host devices on two cores, every device's copy of the (replicated) CMA-ES ask
+# diagonalised its batch of 20 covariances through jaxlib's ParallelBatchMap, which splits a
+# big enough batch into tasks on XLA's intra-op pool and waits for them: both pool threads
+# waited, none ran the tasks, and the first generation of a CoMan sweep hung (gdb: both
+# tf_XLAEigen threads in lapack_ssyevd_ffi -> ParallelBatchMap -> BlockingCounter::Wait).
+# This ask alone hung at 68b3a71 (rc 124 after 90 s); it takes seconds now.
+_ASK = textwrap.dedent("""
+    import jax
+    from jaxwalk.search.optimizer import Optimizer, OptimizerConfig, RunSpec
+    from jaxwalk.sim.robot import load_robot
+    assert jax.device_count() == 2, jax.devices()
+    robot = load_robot("coman")
+    cfg = OptimizerConfig(robot="coman", runs=tuple(RunSpec(0.5, r) for r in range(20)), popsize=8,
+                          generations=1, duration=3.0, sigma=0.1,
+                          init_params=tuple(float(v) for v in robot.space.gh10))
+    opt = Optimizer(robot, cfg, devices=2)
+    ask = jax.jit(lambda s: opt._ask(s)[0], out_shardings=opt.replicated)
+    s = opt.init()
+    for _ in range(5):
+      pop = ask(s).block_until_ready()
+    print(pop.shape)
+""")
+
+
+def test_cma_ask_of_20_runs_on_two_host_devices_does_not_hang():
+  env = {k: v for k, v in os.environ.items() if k != "JAXWALK_CPU_DEVICES"}
+  env.update(XLA_FLAGS="--xla_force_host_platform_device_count=2", JAX_PLATFORMS="cpu")
+  try:
+    proc = subprocess.run([sys.executable, "-c", _ASK], env=env, capture_output=True, text=True,
+                          timeout=150)
+  except subprocess.TimeoutExpired:
+    pytest.fail("the sharded CMA-ES ask of 20 runs hung on two host devices")
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  assert proc.stdout.split()[-3:] == ["(20,", "8,", "20)"]
 
 
 def test_cpu_device_count_from_the_environment():

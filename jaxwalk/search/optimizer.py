@@ -180,7 +180,16 @@ class Optimizer:
     R, P = self.n_runs, self.cfg.popsize
     split = jax.vmap(lambda k: jax.random.split(k, 4))(s.key)       # (R, 4, 2)
     key, k_ask, k_tell, k_push = split[:, 0], split[:, 1], split[:, 2], split[:, 3]
-    pop, es_state = jax.vmap(lambda k, st: self.es.ask(k, st, self.es_params))(k_ask, s.es)
+    ask = lambda k, st: self.es.ask(k, st, self.es_params)
+    if self.mesh.devices.flat[0].platform == "cpu":
+      # One run at a time: CMA-ES's ask diagonalises C (eigh), which XLA:CPU hands to
+      # LAPACK through jaxlib's ParallelBatchMap; a batch of runs is split into tasks on the
+      # intra-op pool, and with two host devices both pool threads then wait inside it for
+      # tasks no thread is left to run (the hang of BENCHMARKS.md "Every core a host
+      # device").  Unbatched, the eigh runs inline.  Bit-identical to the vmap on CPU.
+      pop, es_state = jax.lax.map(lambda a: ask(*a), (k_ask, s.es))
+    else:
+      pop, es_state = jax.vmap(ask)(k_ask, s.es)
     u = jnp.clip(pop, 0.0, 1.0)                                       # (R, P, 20)
     K = self.cfg.trials
     # Walk order trial-major: (K, R, P) flattened, so trial 0 is the one-walk layout.

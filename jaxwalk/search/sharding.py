@@ -24,7 +24,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 AXIS = "particles"
 DEVICES_ENV = "JAXWALK_DEVICES"   # default device count when none is asked for
 DISTRIBUTED_ENV = "JAXWALK_DISTRIBUTED"
-CPU_DEVICES_ENV = "JAXWALK_CPU_DEVICES"   # host devices the CLI makes (opt-in)
+CPU_DEVICES_ENV = "JAXWALK_CPU_DEVICES"   # host devices the CLI makes
 HOST_COUNT_FLAG = "--xla_force_host_platform_device_count"
 
 
@@ -39,16 +39,19 @@ def _count_from_env(name: str) -> int | None:
     raise ValueError(f"{name}={text!r}: expected a device count") from None
 
 
+DEFAULT_CPU_DEVICES = 2   # host devices the CLI makes unless told (measured on 2 cores, below)
+
+
 def use_cpu_cores(count: int | None = None) -> int | None:
-  """Make XLA's host platform `count` devices (default $JAXWALK_CPU_DEVICES; unset: leave
-  jax's one), so that a generation's walks, sharded over the mesh, keep more cores busy: on
-  one host device XLA overlaps only a step's independent operations, and two devices on a
-  2-core machine ran 1.10x-1.48x faster at batch 100-1600 (BENCHMARKS.md, "Every core a host
-  device").  Not the default: with 1000 walks per device (a CoMan sweep's 2000 on two) the
-  first generation hung, every XLA thread waiting for work (BENCHMARKS.md).  Must run before
-  jax creates its backends (the CLI calls it first); afterwards, or where XLA_FLAGS already
-  sets the count, it changes nothing and returns None.  On a GPU machine the host devices
-  exist beside the GPUs and jax.devices() still lists the GPUs."""
+  """Make XLA's host platform `count` devices (default $JAXWALK_CPU_DEVICES, else
+  DEFAULT_CPU_DEVICES on a machine of that many cores or more), so that a generation's walks,
+  sharded over the mesh, keep more cores busy: on one host device XLA overlaps only a step's
+  independent operations, and two devices on a 2-core machine ran 1.10x-1.48x faster at
+  batch 100-1600 and a CoMan sweep generation (2000 walks) 1.45x (BENCHMARKS.md, "Every core
+  a host device"); four lost.  JAXWALK_CPU_DEVICES=1 keeps jax's one.  Must run before jax
+  creates its backends (the CLI calls it first); afterwards, or where XLA_FLAGS already sets
+  the count, it changes nothing and returns None.  On a GPU machine the host devices exist
+  beside the GPUs and jax.devices() still lists the GPUs."""
   from jax._src import xla_bridge
   flags = os.environ.get("XLA_FLAGS", "")
   if HOST_COUNT_FLAG in flags or xla_bridge.backends_are_initialized():
@@ -56,9 +59,11 @@ def use_cpu_cores(count: int | None = None) -> int | None:
   if count is None:
     count = _count_from_env(CPU_DEVICES_ENV)
     if count is None:
-      return None
+      count = DEFAULT_CPU_DEVICES if (os.cpu_count() or 1) >= DEFAULT_CPU_DEVICES else 1
   if count < 1:
     raise ValueError(f"{CPU_DEVICES_ENV}={count}: expected at least 1 device")
+  if count == 1:
+    return None
   os.environ["XLA_FLAGS"] = f"{flags} {HOST_COUNT_FLAG}={count}".strip()
   return count
 
