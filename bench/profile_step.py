@@ -7,8 +7,8 @@ copies), runs it under
 the JAX profiler, and attributes every executed XLA operation (a fused loop, a dot, a
 LAPACK call, ...) to a piece of the model by the source file and function its HLO
 metadata names (the innermost jaxwalk or MJX frame of the op's call stack).  Because the
-pieces are measured inside one compiled program, their sum is the step, and fusion across
-pieces is accounted to the piece that owns the fused loop's root.  Profiling adds a cost
+pieces are measured inside one compiled program, their sum is the step, and a fusion across
+pieces is accounted to the piece that owns most of its fused instructions.  Profiling adds a cost
 per operation; it is estimated from the unprofiled wall time and removed.
 """
 
@@ -100,12 +100,41 @@ def _tables(hlo: str):
   return stack
 
 
+_INSTR = re.compile(r"^\s*(?:ROOT\s+)?%?([\w.\-]+)\s*=.*?stack_frame_id=(\d+)")
+_COMPUTATION = re.compile(r"^(?:ENTRY\s+)?%?([\w.\-]+)\s.*\{$")
+_CALLS = re.compile(r"calls=%?([\w.\-]+)")
+
+
 def attribute(hlo: str) -> dict[str, str]:
-  """HLO instruction name -> piece, for every instruction with a stack frame."""
+  """HLO instruction name -> piece, for every instruction with a stack frame.
+
+  A fusion goes to the piece that owns most of the instructions fused into it (each by its
+  own stack), not to its root's: the fences' batching rule (planar._fence_group) roots a
+  fenced piece's arithmetic at a dynamic-update-slice whose stack names only planar.py's
+  fence, which sent every fence-rooted fusion to "bookkeeping" (BENCHMARKS.md, issue 18)."""
   stack = _tables(hlo)
+  own, members, calls = {}, {}, {}
+  computation = None
+  for line in hlo.splitlines():
+    c = _COMPUTATION.match(line)
+    if c and "=" not in line.split("{")[0]:
+      computation = c.group(1)
+      continue
+    m = _INSTR.match(line)
+    if not m:
+      continue
+    name, piece = m.group(1), _piece(stack(int(m.group(2))))
+    own[name] = piece
+    members.setdefault(computation, []).append(piece)
+    k = _CALLS.search(line)
+    if k and " fusion(" in line:
+      calls[name] = k.group(1)
   out = {}
-  for m in re.finditer(r"^\s*(?:ROOT\s+)?%?([\w.\-]+)\s*=.*?stack_frame_id=(\d+)", hlo, re.M):
-    out[m.group(1)] = _piece(stack(int(m.group(2)))) or "bookkeeping"
+  for name, piece in own.items():
+    inner = [q for q in members.get(calls.get(name), []) if q is not None]
+    if inner:
+      piece = collections.Counter(inner).most_common(1)[0][0]
+    out[name] = piece or "bookkeeping"
   return out
 
 

@@ -71,3 +71,36 @@ def test_delay_line_starts_filled_with_initial_sample():
   line = delay.push(line, jnp.asarray([5.0, 6.0]), 0)
   # Step 0's sample is one step old at step 1; three steps back is still the initial fill.
   np.testing.assert_array_equal(np.asarray(delay.read(line, np.array([1, 3]), 1)), [5.0, 2.0])
+
+
+def test_split_delay_line_reads_what_the_whole_line_reads():
+  delays = np.array([4, 1, 2, 4])
+  line = delay.init(jnp.zeros(4), length=5)
+  for k in range(7):
+    line = delay.push(line, jnp.asarray([k, 10 * k, 100 * k, 1000 * k], jnp.float32), k)
+  parts = delay.split(line, delays, 7)
+  # One ring of d + 1 slots per delay d (d = 1, 2, 4; 4 x 5 floats is under 512 bytes).
+  assert [p.shape for p in parts] == [(2, 1), (3, 1), (5, 2)]
+  # At step 7: delays 4, 1, 2, 4 give steps 3, 6, 5, 3.
+  np.testing.assert_array_equal(np.asarray(delay.read(parts, delays, 7)), [3, 60, 500, 3000])
+  for k in (7, 8, 9):
+    sample = jnp.asarray([k, 10 * k, 100 * k, 1000 * k], jnp.float32)
+    parts, line = delay.push(parts, sample, k, delays), delay.push(line, sample, k)
+    np.testing.assert_array_equal(np.asarray(delay.read(parts, delays, k + 1)),
+                                  np.asarray(delay.read(line, delays, k + 1)))
+  # Joined back at step 10, every value a later read asks for is the whole line's.
+  back = delay.join(parts, delays, 5, 10)
+  for k in (10, 11):
+    np.testing.assert_array_equal(np.asarray(delay.read(back, delays, k)), np.asarray(delay.read(line, delays, k)))
+    sample = jnp.full(4, -k, jnp.float32)
+    back, line = delay.push(back, sample, k), delay.push(line, sample, k)
+
+
+def test_split_delay_buffers_stay_small():
+  # CoMan's sensors (robots/coman at dt 0.5 ms): 16 signals of 7 steps, 8 of 14, 12 of 29.
+  # As split: 8 x 16, 15 x 8 and three 30 x 4 float32 rings, 512, 480 and 480 bytes.
+  delays = np.array([7] * 16 + [14] * 8 + [29] * 12)
+  groups = delay.groups(delays)
+  assert [(d, len(idx)) for d, idx in groups] == [(7, 16), (14, 8), (29, 4), (29, 4), (29, 4)]
+  assert all(4 * (d + 1) * len(idx) <= delay.SMALL_BYTES for d, idx in groups)
+  assert sorted(np.concatenate([idx for _, idx in groups]).tolist()) == list(range(36))

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxwalk.model import fitness as fitness_mod
-from jaxwalk.model import joint_log
+from jaxwalk.model import delay, joint_log
 from jaxwalk.sim import walker
 from jaxwalk.model.contact import Ground, flat_ground
 from jaxwalk.assembly.params import as_reflex_params
@@ -203,6 +203,9 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       squeeze = lambda t: jax.tree_util.tree_map(lambda a: a[0], t)
       states, rp = squeeze((states, rp))
       ground = ground if g_axis is None else squeeze(ground)
+      # Every buffer of one walk's step small, so that XLA:CPU runs it on one thread with
+      # no hand-offs (delay.SMALL_BYTES): the delay line split, the step index carried.
+      states = states._replace(delay=delay.split(states.delay, robot.delays, 0))
     else:
       # The step index is shared by the batch (in_axes None): see walker.step.
       step = jax.vmap(step, in_axes=(_LANE_AXES, 0, g_axis, None), out_axes=_LANE_AXES)
@@ -210,12 +213,17 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
 
     def loop(c):
       states, i = c
+      if kind == "single":
+        body = lambda c, _: ((step(c[0], rp, ground, c[1]), c[1] + 1), None)
+        return jax.lax.scan(body, (states, i * CHUNK), None, length=CHUNK)[0][0], i + 1
       body = lambda s, k: (step(s, rp, ground, k), None)
       ks = i * CHUNK + jnp.arange(CHUNK, dtype=jnp.int32)
       return jax.lax.scan(body, states, ks)[0], i + 1
 
-    states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
+    states, i = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     if kind == "single":
+      states = states._replace(delay=delay.join(states.delay, robot.delays, robot.delay_length,
+                                                i * CHUNK))
       return jax.tree_util.tree_map(lambda a: a[None], states)
     return _to_lanes(states)
 
@@ -242,7 +250,13 @@ def _record_fn(robot: Robot, n_steps: int, every: int):
         inner = lambda s2, k: walker.step(fr, p, s2, ground, k, n_steps, shared_fences=not legacy)
         s, infos = jax.lax.scan(inner, s, k0 + jnp.arange(every, dtype=jnp.int32))
         return s, jax.tree_util.tree_map(lambda a: a[0], infos)
-      return jax.lax.scan(frame, state, every * jnp.arange(n_frames, dtype=jnp.int32))
+      if legacy:
+        return jax.lax.scan(frame, state, every * jnp.arange(n_frames, dtype=jnp.int32))
+      # As _simulate_fn's "single" layout: small buffers in the step (delay.SMALL_BYTES).
+      state = state._replace(delay=delay.split(state.delay, robot.delays, 0))
+      last, infos = jax.lax.scan(frame, state, every * jnp.arange(n_frames, dtype=jnp.int32))
+      return last._replace(delay=delay.join(last.delay, robot.delays, robot.delay_length,
+                                            n_frames * every)), infos
 
     if params.shape[0] == 1:
       out = one(*jax.tree_util.tree_map(lambda a: a[0], (states, rp)))

@@ -248,11 +248,11 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   # The reference layout keeps the old order (the same values, but another program, which
   # rounds differently elsewhere).
   if shared_fences:
-    line = delay.push(s.delay, sample, k)
+    line = delay.push(s.delay, sample, k, robot.delays)
     delayed = delay.read(line, robot.delays, k)
   else:
     delayed = delay.read(s.delay, robot.delays, k)
-    line = delay.push(s.delay, sample, k)
+    line = delay.push(s.delay, sample, k, robot.delays)
 
   # Gait state from this step's loads and ankle angles.
   ankles = s.qpos[np.array([robot.dof["ankle_L"], robot.dof["ankle_R"]])]
