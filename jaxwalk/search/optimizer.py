@@ -128,7 +128,9 @@ class Optimizer:
     self.n_steps = robot.steps(cfg.duration)
     self.mesh = sharding.make_mesh(devices)
     self.replicated = sharding.replicated(self.mesh)
-    self._simulate = sharding.shard_batch(rollout_mod._simulate_fn(robot, self.n_steps), self.mesh)
+    sync = sharding.AXIS if self.mesh.size > 1 else None   # see rollout._simulate_fn
+    self._simulate = sharding.shard_batch(rollout_mod._simulate_fn(robot, self.n_steps, sync_axis=sync),
+                                          self.mesh)
     self._init = jax.jit(self._init_fn, out_shardings=self.replicated)
     self._generation = jax.jit(self._generation_fn, out_shardings=self.replicated)
     self._evaluate = jax.jit(self._evaluate_fn, out_shardings=self.replicated)

@@ -152,7 +152,8 @@ def _to_lanes(states):
 
 
 @functools.lru_cache(maxsize=None)
-def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int | None = None):
+def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int | None = None,
+                 sync_axis: str | None = None):
   """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
 
   `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.  The
@@ -161,6 +162,12 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
   GPU kernel (kernel.py), "unroll" unrolls the reference layout's scan kernel.UNROLL steps.
   A robot in the "legacy" torques walks in the "reference" layout under "auto": the step
   its shipped gaits were found with, so they replay bit for bit.
+
+  sync_axis: under shard_map, the mesh axis whose devices keep stepping until every
+  device's walks have ended (a chunk at a time; frozen walks stay frozen, so the result is
+  the same).  XLA:CPU's host devices meet in the collectives after the loop and abort a
+  program whose devices arrive more than 40 s apart (rendezvous.cc, no flag), which a NAO
+  generation's uneven falls reached on two host devices.
   """
   if unroll is None and robot.cfg.engine == "pallas":
     from jaxwalk.sim import kernel
@@ -174,7 +181,10 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
 
   def cond(c):
     states, i = c
-    return (i < n_chunks) & jnp.any(states.alive)
+    alive = jnp.any(states.alive)
+    if sync_axis is not None:
+      alive = jax.lax.psum(alive.astype(jnp.int32), sync_axis) > 0
+    return (i < n_chunks) & alive
 
   def run_reference(params, ground: Ground, push):
     rp = as_reflex_params(params)
