@@ -186,16 +186,26 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       alive = jax.lax.psum(alive.astype(jnp.int32), sync_axis) > 0
     return (i < n_chunks) & alive
 
+  def unless_done(chunk_fn):
+    """Under sync_axis a device whose own walks have all ended skips its chunks (frozen
+    walks stay as they are) while the others finish."""
+    if sync_axis is None:
+      return chunk_fn
+    return lambda states, i: jax.lax.cond(jnp.any(states.alive), lambda s: chunk_fn(s, i),
+                                          lambda s: s, states)
+
   def run_reference(params, ground: Ground, push):
     rp = as_reflex_params(params)
     states = _initial_states(robot, rp, push)
     chunk = lambda state, p, g, k0: _chunk(robot, n_steps, state, p, g, k0, unroll)
     g_axis = _ground_axis(ground)
 
+    # The step index is shared by the batch (in_axes None): see walker.step.
+    batched = unless_done(lambda s, i: jax.vmap(chunk, in_axes=(0, 0, g_axis, None))(s, rp, ground, i * CHUNK))
+
     def loop(c):
       states, i = c
-      # The step index is shared by the batch (in_axes None): see walker.step.
-      return jax.vmap(chunk, in_axes=(0, 0, g_axis, None))(states, rp, ground, i * CHUNK), i + 1
+      return batched(states, i), i + 1
 
     states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     return states
@@ -221,14 +231,18 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       step = jax.vmap(step, in_axes=(_LANE_AXES, 0, g_axis, None), out_axes=_LANE_AXES)
       states = _to_lanes(states)
 
-    def loop(c):
-      states, i = c
+    def chunk(states, i):
       if kind == "single":
         body = lambda c, _: ((step(c[0], rp, ground, c[1]), c[1] + 1), None)
-        return jax.lax.scan(body, (states, i * CHUNK), None, length=CHUNK)[0][0], i + 1
+        return jax.lax.scan(body, (states, i * CHUNK), None, length=CHUNK)[0][0]
       body = lambda s, k: (step(s, rp, ground, k), None)
       ks = i * CHUNK + jnp.arange(CHUNK, dtype=jnp.int32)
-      return jax.lax.scan(body, states, ks)[0], i + 1
+      return jax.lax.scan(body, states, ks)[0]
+    chunk = unless_done(chunk)
+
+    def loop(c):
+      states, i = c
+      return chunk(states, i), i + 1
 
     states, i = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     if kind == "single":
