@@ -17,7 +17,9 @@ ARGS = ["optimize", "--robot", "coman", "--popsize", "6", "--generations", "5",
 
 
 def _cli(*args):
-  env = dict(os.environ, PYTHONUNBUFFERED="1")
+  # One host device: the kill-and-resume is what is checked here, and a sharded compile in
+  # each of the three processes would cost CI minutes (host devices: test_sweep_sharding).
+  env = dict(os.environ, PYTHONUNBUFFERED="1", JAXWALK_CPU_DEVICES="1")
   return subprocess.Popen([sys.executable, "-m", "jaxwalk.cli", *args], env=env,
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 

@@ -47,7 +47,7 @@ def use_cpu_cores(count: int | None = None) -> int | None:
   DEFAULT_CPU_DEVICES on a machine of that many cores or more), so that a generation's walks,
   sharded over the mesh, keep more cores busy: on one host device XLA overlaps only a step's
   independent operations, and two devices on a 2-core machine ran 1.10x-1.48x faster at
-  batch 100-1600 and a CoMan sweep generation (2000 walks) 1.45x (BENCHMARKS.md, "Every core
+  batch 100-1600 and a CoMan sweep generation (2000 walks) 1.18x, synced (BENCHMARKS.md, "Every core
   a host device"); four lost.  JAXWALK_CPU_DEVICES=1 keeps jax's one.  Must run before jax
   creates its backends (the CLI calls it first); afterwards, or where XLA_FLAGS already sets
   the count, it changes nothing and returns None.  On a GPU machine the host devices exist

@@ -163,9 +163,9 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
   A robot in the "legacy" torques walks in the "reference" layout under "auto": the step
   its shipped gaits were found with, so they replay bit for bit.
 
-  sync_axis: under shard_map, the mesh axis whose devices keep stepping until every
-  device's walks have ended (a chunk at a time; frozen walks stay frozen, so the result is
-  the same).  XLA:CPU's host devices meet in the collectives after the loop and abort a
+  sync_axis: under shard_map, the mesh axis whose devices go on a chunk at a time until
+  every device's walks have ended (a device whose walks have all ended skips its chunks;
+  the same walks, another compiled program, so float32 rounding may differ).  XLA:CPU's host devices meet in the collectives after the loop and abort a
   program whose devices arrive more than 40 s apart (rendezvous.cc, no flag), which a NAO
   generation's uneven falls reached on two host devices.
   """
