@@ -92,9 +92,10 @@ def read(buffer, delays: np.ndarray, k):
   delays = np.asarray(delays)
   if isinstance(buffer, tuple):
     k = jnp.asarray(k, jnp.int32)
+    split_groups = groups(delays)
     parts = [jax.lax.dynamic_index_in_dim(part, (k - d) % (d + 1), 0, keepdims=False)
-             for (d, _), part in zip(groups(delays), buffer)]
-    order = np.concatenate([idx for _, idx in groups(delays)])
+             for (d, _), part in zip(split_groups, buffer)]
+    order = np.concatenate([idx for _, idx in split_groups])
     return jnp.concatenate(parts)[np.argsort(order)]
   length = buffer.shape[0]
   out = jnp.zeros(buffer.shape[1], buffer.dtype)
