@@ -72,6 +72,42 @@ def test_upper_body_lean_is_the_figures_trunk_com(name):
   assert robot.lean_offset == (pytest.approx(np.arctan2(x, z), abs=2e-4) if name == "walkman" else 0.0)
   if name == "walkman":
     assert load_robot(name, torques="legacy").lean_offset == 0.0
+    assert load_robot(name, torques="legacy").lean_waist == ()
+  assert bool(robot.lean_waist) == (name == "walkman")
+
+
+def _com_line_by_mujoco(m, q_trunk):
+  """The hips-to-upper-body-COM line's lean with the trunk joint at q_trunk, from MuJoCo's own
+  subtree COMs of the bent model (pelvis level, legs at zero)."""
+  d = mujoco.MjData(m)
+  d.qpos[m.jnt_qposadr[m.joint("trunk").id]] = q_trunk
+  mujoco.mj_kinematics(m, d)
+  mujoco.mj_comPos(m, d)
+  pelvis = m.body("pelvis").id
+  mass, moment = m.body_subtreemass[pelvis], m.body_subtreemass[pelvis] * d.subtree_com[pelvis]
+  for side in "LR":
+    t = m.body(f"thigh_{side}").id
+    mass, moment = mass - m.body_subtreemass[t], moment - m.body_subtreemass[t] * d.subtree_com[t]
+  c = moment / mass - 0.5 * (d.xanchor[m.joint("hip_L").id] + d.xanchor[m.joint("hip_R").id])
+  return np.arctan2(c[0], c[2])
+
+
+@pytest.mark.parametrize("q", [-0.3, 0.0, 0.25])
+def test_com_line_lean_turns_with_the_waist(q):
+  """WALK-MAN's theta follows the COM line as the waist bends: com_line_lean of the trunk
+  joint's angle against MuJoCo's COM of the bent upper body, and its slope against a central
+  difference of the same (about 0.29 rad of lean per rad of waist: the torso's COM sits only
+  0.15 m above the waist's axis, the pelvis's mass does not turn)."""
+  from jaxwalk.model.upper_body import com_line_lean
+  robot = load_robot("walkman")
+  d, sign, base, arm = robot.lean_waist
+  assert d == robot.dof["trunk"]
+  lean, slope = com_line_lean(sign * q, base, arm)
+  assert float(lean) == pytest.approx(_com_line_by_mujoco(robot.mj_model, q), abs=1e-5)
+  eps = 1e-3
+  numeric = (_com_line_by_mujoco(robot.mj_model, q + eps) - _com_line_by_mujoco(robot.mj_model, q - eps)) / (2 * eps)
+  assert sign * float(slope) == pytest.approx(numeric, rel=1e-3)
+  assert 0.25 < float(slope) < 0.33
 
 
 @pytest.mark.parametrize("name", ROBOTS)

@@ -16,6 +16,22 @@ def trunk_torque(q, qdot, ref, kp, kd):
   return kp * (ref - q) - kd * qdot
 
 
+def com_line_lean(q_waist, base, arm):
+  """The lean, from the pelvis's vertical, of the line from the hips to the upper body's COM
+  when the part above the waist is pitched forward by q_waist (model.md §5's theta is the
+  trunk's lean; GH10's trunk carries its COM on its axis).  In the pelvis's sagittal (x, z)
+  plane that COM sits at base + R(q_waist) arm from the hips (robot.upper_body_com_line).
+  Returns (lean, d lean / d q_waist): the reflexes' theta adds the pelvis pitch to the first
+  and their dtheta the pelvis rate to the second times the waist's rate."""
+  c, s = jnp.cos(q_waist), jnp.sin(q_waist)
+  rx, rz = c * arm[0] + s * arm[1], c * arm[1] - s * arm[0]
+  x, z = base[0] + rx, base[1] + rz
+  # The upper body's COM is tens of centimetres above the hips on every robot: r2 is never
+  # near 0, the guard only keeps a float32 NaN out of a diverging walk.
+  r2 = jnp.maximum(x * x + z * z, 1e-9)
+  return jnp.arctan2(x, z), (z * rz + x * rx) / r2
+
+
 def shoulder_references(hip_l, hip_r, gain):
   """(left, right): the left arm goes back (+) when the left hip flexes (-) ahead of the right."""
   diff = hip_l - hip_r

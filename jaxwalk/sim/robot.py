@@ -91,6 +91,8 @@ class Robot:
   agonist_pairs: np.ndarray   # (2, 3, 2) geometry pair of each leg joint's initiation agonists
   imu_dofs: tuple             # ((dof, sign), ...): the IMU body's pitch = sum sign * q
   lean_offset: float          # [rad] added to that pitch to give the reflexes' theta (trunk_lean)
+  lean_waist: tuple           # trunk_lean "com" with a trunk joint: (dof, sign, base, arm) of
+                              # upper_body.com_line_lean, the lean as the waist bends; else ()
   muscles: MuscleParams       # (M,) scaled, in muscle_names order
   geometry: geometry.Geometry
   hill: HillConstants
@@ -229,23 +231,48 @@ def _actuators(cfg: RobotConfig, acts: tuple, gains: dict, r: scaling.Ratios, tq
           actuator.DcParams(**{k: f32(v) for k, v in dc.items()}))
 
 
+def upper_body_com_line(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+  """(base, arm), the sagittal (x, z) vectors of upper_body.com_line_lean at the model's zero
+  pose (pelvis level): the COM of everything but the legs sits at base + arm from the hip
+  axes' midpoint, and arm is the share of it that turns with the trunk joint (the mass above
+  the waist times its COM's offset from the joint's axis, over the upper body's mass; zero
+  on a robot without a trunk joint)."""
+  d = mujoco.MjData(m)
+  mujoco.mj_kinematics(m, d)
+  mujoco.mj_comPos(m, d)
+  sub = lambda b: (float(m.body_subtreemass[b]), m.body_subtreemass[b] * d.subtree_com[b])
+  mass, moment = sub(m.body("pelvis").id)
+  for side in "LR":
+    mt, mo = sub(m.body(f"thigh_{side}").id)
+    mass, moment = mass - mt, moment - mo
+  hips = 0.5 * (d.xanchor[m.joint("hip_L").id] + d.xanchor[m.joint("hip_R").id])
+  com = moment / max(mass, 1e-9) - hips
+  arm = np.zeros(3)
+  if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "trunk") >= 0:
+    waist = m.joint("trunk")
+    mt, mo = sub(int(waist.bodyid[0]))
+    arm = (mo - mt * d.xanchor[waist.id]) / max(mass, 1e-9)
+  return com[[0, 2]] - arm[[0, 2]], arm[[0, 2]]
+
+
 def upper_body_lean(m: mujoco.MjModel) -> float:
   """The angle from vertical (forward positive) of the line from the hip axes' midpoint to the
   COM of everything but the legs, at the model's zero pose.  GH10's trunk carries its COM on its
   axis, so its lean is this line's; a robot whose upper-body COM sits off the pelvis's vertical
   (WALK-MAN: 69 mm ahead of the hips, 0.137 rad) leans by this much at a level pelvis."""
-  d = mujoco.MjData(m)
-  mujoco.mj_kinematics(m, d)
-  mujoco.mj_comPos(m, d)
-  pelvis = m.body("pelvis").id
-  mass, moment = float(m.body_subtreemass[pelvis]), m.body_subtreemass[pelvis] * d.subtree_com[pelvis]
-  for side in "LR":
-    thigh = m.body(f"thigh_{side}").id
-    mass -= float(m.body_subtreemass[thigh])
-    moment = moment - m.body_subtreemass[thigh] * d.subtree_com[thigh]
-  hips = 0.5 * (d.xanchor[m.joint("hip_L").id] + d.xanchor[m.joint("hip_R").id])
-  dx, _, dz = moment / max(mass, 1e-9) - hips
-  return float(np.arctan2(dx, dz))
+  base, arm = upper_body_com_line(m)
+  (x, z) = base + arm
+  return float(np.arctan2(x, z))
+
+
+def _lean_waist(pm: physics.PhysicsModel, m: mujoco.MjModel, dof: dict) -> tuple:
+  """(dof, sign, base, arm): the trunk joint's dof, the sign that makes its angle a forward
+  pitch of the torso (the torso's pitch is the pelvis's plus sign q), and the COM line's
+  vectors (upper_body_com_line)."""
+  torso = _imu_dofs(pm, m, int(m.joint("trunk").bodyid[0]))
+  (d, sign), = [(d, s) for d, s in torso if d == dof["trunk"]]
+  base, arm = upper_body_com_line(m)
+  return d, float(sign), tuple(float(v) for v in base), tuple(float(v) for v in arm)
 
 
 def _imu_dofs(pm: physics.PhysicsModel, m: mujoco.MjModel, body: int) -> tuple:
@@ -309,6 +336,8 @@ def _load(folder: str, torques: str) -> Robot:
   soles = np.array([[(x, y, cfg.sole_z) for x in cfg.points_x for y in cfg.points_y] for _ in feet])
   pm = physics.physics_model(cfg.mjcf, m, feet, soles, m.body("pelvis").id, physics_engine(cfg.engine))
   imu_body = m.body("torso" if cfg.imu == "torso" else "pelvis").id
+  # The legacy variant replays the physics its gaits were found with, before trunk_lean.
+  com_lean = cfg.trunk_lean == "com" and tq.name != "legacy"
 
   dscale = r.time if cfg.scale_durations else 1.0
   gait = GaitParams(threshold=cfg.stance_threshold,
@@ -345,8 +374,8 @@ def _load(folder: str, torques: str) -> Robot:
       muscle_dof=np.array([dof[n] for n in joints]),
       muscle_act=np.array([acts.index(n) for n in joints]), agonist_pairs=agonists,
       imu_dofs=_imu_dofs(pm, m, imu_body),
-      # The legacy variant replays the physics its gaits were found with, before trunk_lean.
-      lean_offset=upper_body_lean(m) if cfg.trunk_lean == "com" and tq.name != "legacy" else 0.0,
+      lean_offset=upper_body_lean(m) if com_lean else 0.0,
+      lean_waist=_lean_waist(pm, m, dof) if com_lean and cfg.trunk_joint else (),
       muscles=muscles, geometry=geo,
       hill=HillConstants(w=human.w, c=human.c, N=human.N, K=human.K, eps_ref=human.eps_ref),
       sea=sea, dc=dc, limits=limits, limit_stiffness=g[f"{tq.stops}.stiffness"],

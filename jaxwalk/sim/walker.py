@@ -152,9 +152,18 @@ def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
     legs += [f_norm[sl], l_norm[sl],
              jnp.stack([jnp.pi - qpos[knees[side]], -qvel[knees[side]], load[side]])]
   # theta: the trunk's lean (model.md §5), the pitch of the body that carries the IMU plus
-  # the robot's lean_offset (robot.toml [model] trunk_lean), and its rate.
-  theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs) + robot.lean_offset
+  # the robot's lean_offset (robot.toml [model] trunk_lean), and its rate.  With the COM
+  # line on a robot with a trunk joint, the line turns as the waist bends: a pelvis-only
+  # theta would have the stance hip balance the light pelvis under a stiff waist rather than
+  # the whole upper body (docs/MODELLING.md "Reflexes and upper body").
+  theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs)
   dtheta = sum(sign * qvel[d] for d, sign in robot.imu_dofs)
+  if robot.lean_waist:
+    d, sign, base, arm = robot.lean_waist
+    lean, slope = upper_body.com_line_lean(sign * qpos[d], base, arm)
+    theta, dtheta = theta + lean, dtheta + slope * sign * qvel[d]
+  else:
+    theta = theta + robot.lean_offset
   return jnp.concatenate(legs + [jnp.stack([theta, dtheta])])
 
 
