@@ -370,6 +370,30 @@ def _percent(t, t0, t1):
   return (np.asarray(t, np.float64) - t0) / (t1 - t0) * 100.0
 
 
+CHATTER_SPLIT_HZ = 6.0     # human scale: a stride's torque lives below it (its sixth harmonic)
+CHATTER_TOP_HZ = 30.0
+
+
+def torque_chatter(time, torque, t0: float, scale: Scale) -> np.ndarray:
+  """Per actuator column of `torque`, from t0 to the end: the torque's power between 6 and
+  30 Hz over its power between 0.2 and 6 Hz (human scale; on the robot divided by its time
+  ratio, T_R / T_H).  A walk's torques repeat with its stride, so their power sits below the
+  split; a loop that shakes (WALK-MAN's waist and stance hip at 12 Hz, docs/MODELLING.md
+  "Reflexes and upper body") puts more above it than below.  NaN where less than a second
+  remains."""
+  time = np.asarray(time, np.float64)
+  x = np.asarray(torque, np.float64)[time >= t0]
+  if x.shape[0] < 2 or time[-1] - t0 < 1.0:
+    return np.full(x.shape[1] if x.ndim == 2 else 0, np.nan)
+  x = x - x.mean(axis=0)
+  f = np.fft.rfftfreq(x.shape[0], float(np.median(np.diff(time))))
+  p = np.abs(np.fft.rfft(x, axis=0)) ** 2
+  split, top, low = (CHATTER_SPLIT_HZ / scale.time, CHATTER_TOP_HZ / scale.time, 0.2 / scale.time)
+  hi = p[(f > split) & (f < top)].sum(axis=0)
+  lo = p[(f > low) & (f <= split)].sum(axis=0)
+  return hi / np.maximum(lo, 1e-12)
+
+
 def analyze(traj: dict, kin: dict, settings: Settings, scale: Scale, human: dict | None = None) -> dict:
   """Events, strides, cycle curves and human comparison of one cut trajectory.
 
@@ -405,6 +429,9 @@ def analyze(traj: dict, kin: dict, settings: Settings, scale: Scale, human: dict
   res["curves"] = cycle_curves(traj, cycles, scale)
   res["match"] = match_human(res["curves"], human if human is not None else load_human())
   res["summary"] = summarize(res, scale)
+  # After initiation and its first half second, where the reflexes take over.
+  res["chatter"] = dict(zip(traj["actuators"], torque_chatter(
+      time, traj["torque"], settings.t_init + 0.5, scale).tolist())) if "torque" in traj else {}
   return res
 
 

@@ -352,6 +352,7 @@ def report_data(robot, params, metrics: dict, res: dict, *, duration: float, tit
       "event_percent": s["event_percent"], "human_event_percent": A.HUMAN_EVENTS,
       "match": {kind: {j: res["match"][(kind, j)] for j in A.JOINTS} for kind in ("angle", "torque", "power")},
       "torques": metrics.get("torques"),
+      "torque_chatter": res.get("chatter", {}),
       "joints": metrics.get("joints"),
       "energy": {"cost_of_transport": metrics.get("cost_of_transport"),
                  "cost_of_transport_counts": COT_COUNTS,
@@ -390,6 +391,10 @@ def summary_lines(data: dict) -> list[str]:
     if m["rmse"] is not None:
       r = "-" if m["correlation"] is None else f"{m['correlation']:.2f}"
       lines.append(f"{j} angle vs human: correlation {r}, RMSE {m['rmse']:.1f} deg")
+  ch = {k: v for k, v in (data.get("torque_chatter") or {}).items() if v == v}
+  if ch:
+    lines.append("torque chatter (power 6-30 Hz / 0.2-6 Hz, human scale): "
+                 + ", ".join(f"{k} {v:.2f}" for k, v in ch.items()))
   e = data["energy"]
   if e.get("cost_of_transport") is not None:
     ecot = e.get("electrical_cost_of_transport")
@@ -486,15 +491,19 @@ def _key_numbers(data: dict) -> str:
 def _joint_table(data: dict) -> str:
   """Per actuated joint what it went through while walking (rollout.joint_dict)."""
   joints = data.get("joints") or {}
+  chatter = data.get("torque_chatter") or {}
   pct = lambda v: "&ndash;" if v is None else f"{100 * v:.1f} %"
+  ratio = lambda v: "&ndash;" if v is None or v != v else f"{v:.2f}"
   rows = [(name, pct(j["soft_share"]), pct(j["stop_share"]),
            f"{_fmt(j['peak_stop_torque'])} / {_fmt(j['torque_limit'])}", _fmt(j["peak_soft_torque"]),
            pct(j["saturation_share"]), pct(j["torque_limit_share"]),
-           f"{_fmt(j['peak_speed'])} / {_fmt(j['speed_limit'])}", pct(j["off_actuator_share"]))
+           f"{_fmt(j['peak_speed'])} / {_fmt(j['speed_limit'])}", pct(j["off_actuator_share"]),
+           ratio(chatter.get(name)))
           for name, j in joints.items()]
   return _table(["joint", "on soft limit", "on hardware stop", "peak stop / rating [Nm]",
                  "peak soft limit [Nm]", "at supply voltage", "at torque limit",
-                 "peak speed / no-load speed [rad/s]", "torque impulse not from the actuator"], rows)
+                 "peak speed / no-load speed [rad/s]", "torque impulse not from the actuator",
+                 "torque chatter (6-30 Hz / 0.2-6 Hz power, human scale)"], rows)
 
 
 def _event_table(data: dict) -> str:
