@@ -59,6 +59,9 @@ def test_report_of_a_walk_that_falls(coman, tmp_path):
   assert "Only 0 of 10 gait cycles" in text and "walk.mp4" not in text
   # Every actuated joint's log and both costs of transport, each saying what it counts.
   assert set(data["joints"]) == set(coman.actuators) and data["torques"] == "honest"
+  # Less than a second after initiation + 0.5 s: no chatter ratio, and none as a JSON NaN.
+  assert set(data["torque_chatter"]) == set(coman.actuators)
+  assert all(v is None for v in data["torque_chatter"].values())
   assert "Joints and actuators" in text and "electrical cost of transport" in text
   assert "actuators.png" in _links(page)     # reference against delivered torque, per joint
   assert "metabolic" in data["energy"]["cost_of_transport_counts"]
