@@ -268,10 +268,11 @@ def test_muscle_effort_by_hand():
 
 
 def test_torque_chatter_is_the_power_ratio_above_and_below_the_split():
-  """A 1 Hz torque of amplitude 1 plus a 12 Hz one of amplitude 0.5 (both below and above the
-  6 Hz human-scale split at time ratio 1): power goes with amplitude squared, so the ratio is
-  0.25; a pure 1 Hz torque has none above.  On a robot with time ratio 0.5 the split moves
-  to 12 Hz's other side (split 12, top 60 Hz): a 20 Hz term still counts, a 5 Hz one no more."""
+  """A 1 Hz torque of amplitude 1 plus a 12 Hz one of amplitude 0.5 (below and above the 6 Hz
+  human-scale split at time ratio 1): power goes with amplitude squared, so the ratio is
+  0.25; a pure 1 Hz torque has none above.  The bands scale with the robot's time ratio: at
+  1 a 9 Hz term is above the split and a 40 Hz one above the 30 Hz top; at 0.5 (split 12 Hz,
+  top 60 Hz) the 9 Hz term is below the split and the 40 Hz one counts."""
   t = np.arange(0.0, 10.0, 0.001)
   base = np.sin(2 * np.pi * 1.0 * t)
   one = A.Scale(mass=80.0, weight=785.0, leg_length=1.0, length=1.0, time=1.0, speed=1.0,
@@ -280,9 +281,7 @@ def test_torque_chatter_is_the_power_ratio_above_and_below_the_split():
   got = A.torque_chatter(t, x, 0.0, one)
   assert got[0] == pytest.approx(0.25, rel=1e-3)
   assert got[1] == pytest.approx(0.0, abs=1e-6)
-  half = one._replace(time=0.5)
-  y = np.stack([base + 0.5 * np.sin(2 * np.pi * 20.0 * t), base + 0.5 * np.sin(2 * np.pi * 5.0 * t)], axis=1)
-  got = A.torque_chatter(t, y, 0.0, half)
-  assert got[0] == pytest.approx(0.25, rel=1e-3)
-  assert got[1] == pytest.approx(0.0, abs=1e-6)
+  y = np.stack([base + 0.5 * np.sin(2 * np.pi * 9.0 * t), base + 0.5 * np.sin(2 * np.pi * 40.0 * t)], axis=1)
+  assert A.torque_chatter(t, y, 0.0, one) == pytest.approx([0.25, 0.0], abs=1e-3)
+  assert A.torque_chatter(t, y, 0.0, one._replace(time=0.5)) == pytest.approx([0.0, 0.25], abs=1e-3)
   assert np.isnan(A.torque_chatter(t[:500], x[:500], 0.0, one)).all()

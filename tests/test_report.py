@@ -62,6 +62,7 @@ def test_report_of_a_walk_that_falls(coman, tmp_path):
   # Less than a second after initiation + 0.5 s: no chatter ratio, and none as a JSON NaN.
   assert set(data["torque_chatter"]) == set(coman.actuators)
   assert all(v is None for v in data["torque_chatter"].values())
+  assert not any("chatter" in line for line in report.summary_lines(data))
   assert "Joints and actuators" in text and "electrical cost of transport" in text
   assert "actuators.png" in _links(page)     # reference against delivered torque, per joint
   assert "metabolic" in data["energy"]["cost_of_transport_counts"]

@@ -120,3 +120,28 @@ def test_gh10_stands_through_initiation_and_steps(name):
   assert steps_alive > robot.steps(robot.init.duration + 0.1)
   assert int(jnp.sum(s.gait.swings)) >= 1
   assert np.all(np.isfinite(np.asarray(s.qpos)))
+
+
+def test_reflexes_theta_is_the_pelvis_pitch_plus_the_turning_line():
+  """walker.trunk_lean on WALK-MAN with the pelvis pitched and the waist bent: theta is the
+  pelvis's forward pitch plus MuJoCo's COM-line lean of the bent upper body, dtheta the pelvis
+  rate plus that lean's slope (central difference) times the waist's rate.  On CoMan (the
+  IMU's pitch, no offset) theta is the pelvis pitch alone."""
+  from jaxwalk.sim.walker import trunk_lean
+  robot = load_robot("walkman")
+  (pitch_dof, pitch_sign), = robot.imu_dofs
+  q, qd = np.zeros(robot.mj_model.nq), np.zeros(robot.mj_model.nv)
+  waist = robot.dof["trunk"]
+  q[pitch_dof], q[waist], qd[pitch_dof], qd[waist] = 0.07, 0.2, 0.3, 0.5
+  theta, dtheta = trunk_lean(robot, jnp.asarray(q), jnp.asarray(qd))
+  lean = _com_line_by_mujoco(robot.mj_model, 0.2)
+  eps = 1e-3
+  slope = (_com_line_by_mujoco(robot.mj_model, 0.2 + eps) - _com_line_by_mujoco(robot.mj_model, 0.2 - eps)) / (2 * eps)
+  assert float(theta) == pytest.approx(pitch_sign * 0.07 + lean, abs=1e-5)
+  assert float(dtheta) == pytest.approx(pitch_sign * 0.3 + slope * 0.5, rel=1e-4)
+  coman = load_robot("coman")
+  (cdof, csign), = coman.imu_dofs
+  qc = np.zeros(coman.mj_model.nq)
+  qc[cdof], qc[coman.dof["trunk"]] = 0.07, 0.2
+  theta, _ = trunk_lean(coman, jnp.asarray(qc), jnp.asarray(np.zeros(coman.mj_model.nv)))
+  assert float(theta) == pytest.approx(csign * 0.07, abs=1e-7)

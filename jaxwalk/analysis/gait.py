@@ -380,7 +380,10 @@ def torque_chatter(time, torque, t0: float, scale: Scale) -> np.ndarray:
   ratio, T_R / T_H).  A walk's torques repeat with its stride, so their power sits below the
   split; a loop that shakes (WALK-MAN's waist and stance hip at 12 Hz, docs/MODELLING.md
   "Reflexes and upper body") puts more above it than below.  NaN where less than a second
-  remains."""
+  remains.  A plain periodogram of the recorded samples (every rollout.RECORD_EVERY steps, no
+  window, no anti-aliasing filter) up to the cut, so a fall's last instants count and some
+  of a stride's harmonics leak above the split: the shipped gaits' leg joints read
+  0.02-0.23."""
   time = np.asarray(time, np.float64)
   x = np.asarray(torque, np.float64)[time >= t0]
   if x.shape[0] < 2 or time[-1] - t0 < 1.0:

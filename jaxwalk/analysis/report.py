@@ -391,7 +391,7 @@ def summary_lines(data: dict) -> list[str]:
     if m["rmse"] is not None:
       r = "-" if m["correlation"] is None else f"{m['correlation']:.2f}"
       lines.append(f"{j} angle vs human: correlation {r}, RMSE {m['rmse']:.1f} deg")
-  ch = {k: v for k, v in (data.get("torque_chatter") or {}).items() if v == v}
+  ch = {k: v for k, v in (data.get("torque_chatter") or {}).items() if v is not None}
   if ch:
     lines.append("torque chatter (power 6-30 Hz / 0.2-6 Hz, human scale): "
                  + ", ".join(f"{k} {v:.2f}" for k, v in ch.items()))
@@ -493,7 +493,7 @@ def _joint_table(data: dict) -> str:
   joints = data.get("joints") or {}
   chatter = data.get("torque_chatter") or {}
   pct = lambda v: "&ndash;" if v is None else f"{100 * v:.1f} %"
-  ratio = lambda v: "&ndash;" if v is None or v != v else f"{v:.2f}"
+  ratio = lambda v: "&ndash;" if v is None else f"{v:.2f}"
   rows = [(name, pct(j["soft_share"]), pct(j["stop_share"]),
            f"{_fmt(j['peak_stop_torque'])} / {_fmt(j['torque_limit'])}", _fmt(j["peak_soft_torque"]),
            pct(j["saturation_share"]), pct(j["torque_limit_share"]),

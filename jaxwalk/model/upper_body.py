@@ -18,7 +18,7 @@ def trunk_torque(q, qdot, ref, kp, kd):
 
 def com_line_lean(q_waist, base, arm):
   """The lean, from the pelvis's vertical, of the line from the hips to the upper body's COM
-  when the part above the waist is pitched forward by q_waist (model.md §5's theta is the
+  when the part above the waist is pitched forward by q_waist (model.md §5.1's theta is the
   trunk's lean; GH10's trunk carries its COM on its axis).  In the pelvis's sagittal (x, z)
   plane that COM sits at base + R(q_waist) arm from the hips (robot.upper_body_com_line).
   Returns (lean, d lean / d q_waist): the reflexes' theta adds the pelvis pitch to the first
@@ -26,8 +26,9 @@ def com_line_lean(q_waist, base, arm):
   c, s = jnp.cos(q_waist), jnp.sin(q_waist)
   rx, rz = c * arm[0] + s * arm[1], c * arm[1] - s * arm[0]
   x, z = base[0] + rx, base[1] + rz
-  # The upper body's COM is tens of centimetres above the hips on every robot: r2 is never
-  # near 0, the guard only keeps a float32 NaN out of a diverging walk.
+  # |base| > |arm| on every robot (WALK-MAN: 0.36 and 0.15 m), so r2 >= (|base| - |arm|)^2
+  # stays far from 0 at any waist angle; the floor is the codebase's convention for every
+  # division, not a case that occurs.
   r2 = jnp.maximum(x * x + z * z, 1e-9)
   return jnp.arctan2(x, z), (z * rz + x * rx) / r2
 

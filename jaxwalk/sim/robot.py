@@ -90,7 +90,8 @@ class Robot:
   muscle_act: np.ndarray      # (J,) actuator index of each muscle joint
   agonist_pairs: np.ndarray   # (2, 3, 2) geometry pair of each leg joint's initiation agonists
   imu_dofs: tuple             # ((dof, sign), ...): the IMU body's pitch = sum sign * q
-  lean_offset: float          # [rad] added to that pitch to give the reflexes' theta (trunk_lean)
+  lean_offset: float          # [rad] the COM line's lean at the zero pose (trunk_lean "com"), else 0;
+                              # added to that pitch where lean_waist is empty (walker.trunk_lean)
   lean_waist: tuple           # trunk_lean "com" with a trunk joint: (dof, sign, base, arm) of
                               # upper_body.com_line_lean, the lean as the waist bends; else ()
   muscles: MuscleParams       # (M,) scaled, in muscle_names order

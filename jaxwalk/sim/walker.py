@@ -139,6 +139,22 @@ def initial_states(robot, params, push) -> WalkerState:
   return jax.vmap(one)(params, push)
 
 
+def trunk_lean(robot, qpos, qvel):
+  """(theta, dtheta): the trunk's lean of the reflexes (model.md §5.1), forward positive, and
+  its rate.  The pitch of the body that carries the IMU, plus the robot's lean_offset, or,
+  with the COM line on a robot with a trunk joint (robot.toml [model] trunk_lean = "com"),
+  plus that line's angle as the waist bends: a pelvis-only theta had the stance hip balance
+  the light pelvis under a stiff waist rather than the whole upper body, and both shook at
+  12 Hz (docs/MODELLING.md "Reflexes and upper body")."""
+  theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs)
+  dtheta = sum(sign * qvel[d] for d, sign in robot.imu_dofs)
+  if not robot.lean_waist:
+    return theta + robot.lean_offset, dtheta
+  d, sign, base, arm = robot.lean_waist
+  lean, slope = upper_body.com_line_lean(sign * qpos[d], base, arm)
+  return theta + lean, dtheta + slope * sign * qvel[d]
+
+
 def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
   if out is None:
     out = muscle.output(mstate, l_mtu, robot.muscles, robot.hill)
@@ -151,19 +167,7 @@ def _sensor_sample(robot, qpos, qvel, mstate, l_mtu, load, out=None):
     sl = slice(side * n, (side + 1) * n)
     legs += [f_norm[sl], l_norm[sl],
              jnp.stack([jnp.pi - qpos[knees[side]], -qvel[knees[side]], load[side]])]
-  # theta: the trunk's lean (model.md §5), the pitch of the body that carries the IMU plus
-  # the robot's lean_offset (robot.toml [model] trunk_lean), and its rate.  With the COM
-  # line on a robot with a trunk joint, the line turns as the waist bends: a pelvis-only
-  # theta would have the stance hip balance the light pelvis under a stiff waist rather than
-  # the whole upper body (docs/MODELLING.md "Reflexes and upper body").
-  theta = sum(sign * qpos[d] for d, sign in robot.imu_dofs)
-  dtheta = sum(sign * qvel[d] for d, sign in robot.imu_dofs)
-  if robot.lean_waist:
-    d, sign, base, arm = robot.lean_waist
-    lean, slope = upper_body.com_line_lean(sign * qpos[d], base, arm)
-    theta, dtheta = theta + lean, dtheta + slope * sign * qvel[d]
-  else:
-    theta = theta + robot.lean_offset
+  theta, dtheta = trunk_lean(robot, qpos, qvel)
   return jnp.concatenate(legs + [jnp.stack([theta, dtheta])])
 
 
