@@ -75,6 +75,21 @@ def test_trailing_hfl(tmp_path):
   assert load_robot("coman").reflex.trailing_hfl == 1.0
 
 
+def test_unknown_keys_are_named(tmp_path):
+  """A misspelt optional key would fall back to its default silently; it is an error that
+  names the file, the table and the likely key."""
+  folder = _copy_coman(tmp_path / "a", lambda t: t.replace('imu = "pelvis"', 'imu = "pelvis"\ntrailing_hlf = 0.5'))
+  with pytest.raises(ConfigError, match=r"robot.toml \[model\]: trailing_hlf: unknown key; did you mean 'trailing_hfl'\?"):
+    load_robot_config(folder)
+  # a series-elastic key on a plain DC motor would be ignored by the DC model
+  folder = _copy_coman(tmp_path / "b", lambda t: t.replace('[actuators.types.type1]  # arms: ShoulderPitch, ElbowPitch\nkind = "sea"',
+                                                           '[actuators.types.type1]\nkind = "dc"', 1))
+  with pytest.raises(ConfigError, match=r"\[actuators\] \[types\] \[type1\]: J_m: unknown key"):
+    load_robot_config(folder)
+  folder = _copy_coman(tmp_path / "c", lambda t: t + "\n[contacts]\nmu = 0.5\n")
+  with pytest.raises(ConfigError, match=r"robot.toml: contacts: unknown key; did you mean 'contact'\?"):
+    load_robot_config(folder)
+
 def test_broken_toml(tmp_path):
   folder = _copy_coman(tmp_path, lambda t: t + "\n[[[\n")
   with pytest.raises(ConfigError, match="not valid TOML"):

@@ -2,13 +2,14 @@
 
 Every robot-specific number lives in that file (the segment figures live in the MJCF next
 to it).  This module turns it into frozen dataclasses and refuses a file with a missing,
-mistyped or out-of-range field with one line that names the field.  The human reference
+mistyped, out-of-range or unknown field with one line that names the field.  The human reference
 model (`jaxwalk/data/human.toml`) is read here too.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 import pathlib
@@ -60,6 +61,16 @@ class _Reader:
 
   def has(self, key: str) -> bool:
     return key in self.table
+
+  def only(self, *known: str) -> "_Reader":
+    """Refuse a key this table does not have: a misspelt optional key would otherwise fall
+    back to its default without a word."""
+    for key in self.table:
+      if key not in known:
+        near = difflib.get_close_matches(key, known, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else f" (known: {', '.join(known)})"
+        self._fail(key, f"unknown key{hint}")
+    return self
 
   def number(self, key: str, *, positive=False, nonneg=False, default=None) -> float:
     value = self.table.get(key, default)
@@ -259,6 +270,10 @@ def _load_toml(path: pathlib.Path) -> dict:
 PHYSICS_ENGINES = ("planar", "mjx")
 ENGINES = PHYSICS_ENGINES + ("pallas", "unroll")
 POSE_JOINTS = ("hip", "knee", "trunk", "shoulder", "elbow")
+# robot.toml's tables; [thesis] holds the thesis's results for docs/results.md (analysis/results.py).
+ROBOT_TABLES = ("robot", "model", "sim", "gait", "fitness", "contact", "init_pose", "actuators",
+                "open_parameters", "armature", "overrides", "legacy", "thesis")
+THESIS_KEYS = ("speed", "cost_of_transport", "stride_length", "stride_period", "cot_target")
 
 
 def _engine(sim: _Reader) -> str:
@@ -269,10 +284,16 @@ def _engine(sim: _Reader) -> str:
   return value
 
 
+ACTUATOR_KEYS = {"torque": ("kind", "torque_limit"),
+                 "dc": ("kind", "torque_limit", "k_over_R", "bemf", "voltage")}
+ACTUATOR_KEYS["sea"] = ACTUATOR_KEYS["dc"] + ("J_m", "K_s", "D_s")
+
+
 def _actuator_type(t: _Reader) -> ActuatorType:
   kind = t.string("kind")
   if kind not in ACTUATOR_KINDS:
     t._fail("kind", f"must be one of {', '.join(ACTUATOR_KINDS)}, got {kind!r}")
+  t.only(*ACTUATOR_KEYS[kind])
   opt = lambda key: t.number(key, positive=True) if t.has(key) else None
   if kind == "torque":
     return ActuatorType(kind=kind, torque_limit=opt("torque_limit"))
@@ -289,9 +310,24 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
   """robot.toml of a robot folder, checked; require_mjcf=False for the generator that writes it."""
   folder = resolve_robot_dir(robot)
   path = folder / "robot.toml"
-  r = _Reader(_load_toml(path), str(path))
-  rob, model, sim, gait, fit = r.sub("robot"), r.sub("model"), r.sub("sim"), r.sub("gait"), r.sub("fitness")
-  contact, pose, act = r.sub("contact"), r.sub("init_pose"), r.sub("actuators")
+  r = _Reader(_load_toml(path), str(path)).only(*ROBOT_TABLES)
+  for table in r.table:
+    if table not in ("overrides", "legacy", "armature"):
+      r.sub(table)   # a table, not a stray value
+  rob = r.sub("robot").only("name", "mjcf", "figures", "leg_length", "scaling_mass")
+  model = r.sub("model").only("trunk_joint", "arms", "imu", "trunk_lean", "trailing_hfl")
+  sim = r.sub("sim").only("dt", "init_duration", "engine")
+  gait = r.sub("gait").only("stance_threshold", "min_stance", "min_swing", "max_ankle_for_stance",
+                            "scale_durations")
+  fit = r.sub("fitness").only("d_min", "reference_duration", "speed_sigma", "v_margin",
+                              "swing_knee_flexion")
+  contact = r.sub("contact").only("k_z", "d_z", "k_xy", "d_xy", "mu", "stiction_speed", "points_x",
+                                  "points_y", "sole_z")
+  pose = r.sub("init_pose").only(*POSE_JOINTS)
+  act = r.sub("actuators").only("bemf_compensation", "types", "joints")
+  r.sub("open_parameters").only("x_ref_end")
+  if r.has("thesis"):
+    r.sub("thesis").only(*THESIS_KEYS)
   mjcf = folder / rob.string("mjcf")
   if require_mjcf and not mjcf.is_file():
     raise ConfigError(f"{path} [robot]: mjcf: file {mjcf} does not exist "
@@ -321,7 +357,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
     types[name] = _actuator_type(tt.sub(name))
   needed = list(LEG_JOINTS) + (["trunk"] if trunk_joint else []) + (list(ARM_JOINTS) if arms else [])
   joint_types = {}
-  jt = act.sub("joints")
+  jt = act.sub("joints").only(*LEG_JOINTS, "trunk", *ARM_JOINTS)
   for j in needed:
     name = jt.string(j)
     if name not in types:
@@ -330,7 +366,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
     joint_types[j] = name
   armature = {}
   if r.has("armature"):
-    arm = r.sub("armature")
+    arm = r.sub("armature").only(*LEG_JOINTS, "trunk", *ARM_JOINTS)
     armature = {k: arm.number(k, nonneg=True) for k in arm.table}
   overrides = {}
   if r.has("overrides"):
@@ -341,7 +377,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
         overrides[f"{section}.{key}"] = sub.number(key)
   legacy_limit = {}
   if r.has("legacy") and r.sub("legacy").has("torque_limit"):
-    tl = r.sub("legacy").sub("torque_limit")
+    tl = r.sub("legacy").only("torque_limit").sub("torque_limit").only(*LEG_JOINTS, "trunk")
     legacy_limit = {k: tl.number(k, positive=True) for k in tl.table}
   init_pose = {k: pose.number(k) for k in POSE_JOINTS
                if k in ("hip", "knee") or (k == "trunk" and trunk_joint) or (k in ARM_JOINTS and arms)}
