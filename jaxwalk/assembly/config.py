@@ -138,6 +138,10 @@ class Torques:
   stops: the controller.toml section of the stops' stiffness and damping.
   bemf_compensation: None: robot.toml [actuators] bemf_compensation; else this.
   legacy_ratings: the torque limits of robot.toml [legacy.torque_limit] where it has them.
+  legacy_replay: replay the gaits found before issue 20 bit for bit: their controller (the
+    trunk leans as the IMU sees it, robot.toml trunk_lean ignored; the trailing leg's HFL
+    gains the thesis's S_MAX, trailing_hfl ignored) and their step as XLA compiled it (the
+    reference layout; no count of steps at the torque limit).
   """
   name: str
   soft_limits: str
@@ -145,6 +149,7 @@ class Torques:
   stops: str
   bemf_compensation: bool | None
   legacy_ratings: bool
+  legacy_replay: bool = False
 
 
 # "honest": what the robot's hardware could do (the default).  "legacy": the physics the
@@ -153,7 +158,7 @@ class Torques:
 # compare.
 TORQUES = {
     "honest": Torques("honest", "actuator", True, "stops", None, False),
-    "legacy": Torques("legacy", "joint", False, "limits", True, True),
+    "legacy": Torques("legacy", "joint", False, "limits", True, True, legacy_replay=True),
     "soft_on_joint": Torques("soft_on_joint", "joint", True, "stops", None, False),
 }
 DEFAULT_TORQUES = "honest"

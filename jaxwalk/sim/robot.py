@@ -268,9 +268,8 @@ def upper_body_lean(m: mujoco.MjModel) -> float:
 
 def _trailing_hfl(cfg, human, tq) -> float:
   """What the trailing leg's HFL gains in double support (model.md §5): robot.toml [model]
-  trailing_hfl, else the thesis's S_MAX.  The legacy variant replays its gaits' controller,
-  which had S_MAX."""
-  if cfg.trailing_hfl is None or tq.name == "legacy":
+  trailing_hfl, else the thesis's S_MAX (also where the legacy variant replays its gaits, found with it)."""
+  if cfg.trailing_hfl is None or tq.legacy_replay:
     return float(human.s_max)
   return float(cfg.trailing_hfl)
 
@@ -346,8 +345,7 @@ def _load(folder: str, torques: str) -> Robot:
   soles = np.array([[(x, y, cfg.sole_z) for x in cfg.points_x for y in cfg.points_y] for _ in feet])
   pm = physics.physics_model(cfg.mjcf, m, feet, soles, m.body("pelvis").id, physics_engine(cfg.engine))
   imu_body = m.body("torso" if cfg.imu == "torso" else "pelvis").id
-  # The legacy variant replays the physics its gaits were found with, before trunk_lean.
-  com_lean = cfg.trunk_lean == "com" and tq.name != "legacy"
+  com_lean = cfg.trunk_lean == "com" and not tq.legacy_replay
 
   dscale = r.time if cfg.scale_durations else 1.0
   gait = GaitParams(threshold=cfg.stance_threshold,

@@ -175,7 +175,7 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
   if unroll is None:
     from jaxwalk.sim import kernel
     unroll = kernel.UNROLL if robot.cfg.engine == "unroll" else 1
-  if layout == "auto" and (unroll > 1 or robot.torques.name == "legacy"):
+  if layout == "auto" and (unroll > 1 or robot.torques.legacy_replay):
     layout = "reference"
   n_chunks = -(-n_steps // CHUNK)
 
@@ -262,7 +262,7 @@ def _record_fn(robot: Robot, n_steps: int, every: int):
   the step counter), walk by walk, so a recorded walk is the walk rollout() reports; in the
   "legacy" torques, the "reference" layout's step, for the same reason."""
   n_frames = -(-n_steps // every)
-  legacy = robot.torques.name == "legacy"
+  legacy = robot.torques.legacy_replay
   fr = robot if legacy else folded(robot)
 
   def run(params, ground: Ground, push):

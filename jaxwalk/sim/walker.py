@@ -375,7 +375,7 @@ def step(robot, params: reflex.ReflexParams, s: WalkerState, ground: contact.Gro
   # The legacy variant does not count its steps at the torque limit: one more read of the
   # reference changes how XLA fuses the step, and its float32 rounding, so its walks would
   # no longer replay bit for bit.
-  at_limit = (jnp.zeros((n_act,), bool) if robot.torques.name == "legacy"
+  at_limit = (jnp.zeros((n_act,), bool) if robot.torques.legacy_replay
               else jnp.abs(torque_ref) >= robot.torque_limit)
   jstep = joint_log.JointStep(
       on_soft=soft_over, on_stop=over != 0.0, saturated=motor.saturated,
