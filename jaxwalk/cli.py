@@ -501,6 +501,8 @@ def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', 
              robot: Optional[str] = typer.Option(None, help=f"robot (default: the file's 'robot', else {DEFAULT_ROBOT})"),
              pushes: int = typer.Option(8, help="walks with a random initial push"),
              seed: int = typer.Option(0, help="seed of the pushes"),
+             bump_phases: int = typer.Option(0, help="walks on the lowest row of bumps moved on by "
+                                             "(k + 1/2)/N of its period, k < N"),
              json_out: bool = typer.Option(False, "--json", help="print the rows as one JSON list"),
              torques: Optional[str] = typer.Option(None, help="torque variant (honest, legacy, "
                                                    "soft_on_joint; default: the params file's, else honest)")):
@@ -509,11 +511,12 @@ def evaluate(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', 
   try:
     r, x = _params_source(source, robot, torques)
     check_number("--pushes", pushes, 0, 1000, what="pushed walks")
+    check_number("--bump-phases", bump_phases, 0, 1000, what="shifted rows of bumps")
     check_seed("--seed", seed)
   except ConfigError as e:
     _fail(str(e))
   from jaxwalk.analysis import evaluate as ev
-  rows = ev.evaluate(r, x, pushes=pushes, seed=seed)
+  rows = ev.evaluate(r, x, pushes=pushes, seed=seed, bump_phases=bump_phases)
   if json_out:
     typer.echo(json.dumps(rows))
   else:

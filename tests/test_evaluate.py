@@ -29,6 +29,25 @@ def test_conditions_scale_with_the_robot(coman):
   assert float(top) == pytest.approx(0.0104, rel=1e-5)
 
 
+def test_shifted_bump_rows(coman):
+  """--bump-phases 4: the lowest row again, moved on by 1/8, 3/8, 5/8, 7/8 of its 0.6 L_R
+  period (0.039, 0.117, 0.195, 0.273 m on CoMan), none on the standard row."""
+  base = ev.conditions(coman, pushes=0)
+  rows = ev.conditions(coman, pushes=0, bump_phases=4)
+  assert rows[:len(base)] == base and len(rows) == len(base) + 4
+  shifted = [g for l, g, _ in rows[len(base):]]
+  np.testing.assert_allclose([g["phase"] - 0.3 * 0.52 for g in shifted], [0.039, 0.117, 0.195, 0.273],
+                             atol=1e-12)
+  assert {g["height"] for g in shifted} == {0.02 * 0.52}
+  # a bump's top moved on with its row: 1.04 cm at 0.3 L_R + 0.039 m
+  g = ev._batched_ground(rows)
+  i = len(base)
+  top = contact.ground_height(np.float32(0.3 * 0.52 + 0.039), contact.Ground(*(f[i] for f in g)))
+  assert float(top) == pytest.approx(0.0104, rel=1e-4)
+  result = CliRunner().invoke(cli.app, ["evaluate", "gh10", "--bump-phases", "-2"])
+  assert result.exit_code == 2 and "--bump-phases" in result.output
+
+
 def test_table_rows_and_cli(coman):
   rows = ev.evaluate(coman, coman.space.gh10, pushes=2, duration=DURATION, long_duration=DURATION + 0.5)
   assert len(rows) == 1 + 1 + 2 + 3 + 2

@@ -14,6 +14,10 @@ Conditions, each one walk (the pushes N walks):
                        the lowest of these
   slope +-2%           an incline of 2% up or down (the contact spring stays vertical, so
                        this is the small-slope approximation)
+  bumps, shifted       (--bump-phases N, none by default) the lowest row again N times, moved
+                       on by (k + 1/2)/N of its period: where the feet meet a row decides
+                       a walk (CoMan's shipped gait walks 3-22 s on it, by phase), so one
+                       row alone says little
 
 All 60 s conditions run as one jitted batched call (one ground per walk); the 90 s walk is a
 second call.  Per condition: survived or fell, distance, time walked, speed, CoT (the
@@ -35,7 +39,7 @@ BUMP_HEIGHTS = (0.02, 0.04, 0.06)   # fractions of L_R
 SLOPES = (0.02, -0.02)
 
 
-def conditions(robot, pushes: int, seed: int = 0):
+def conditions(robot, pushes: int, seed: int = 0, bump_phases: int = 0):
   """[(label, ground dict, push)] of the 60 s conditions."""
   L = robot.cfg.leg_length
   flat = dict(slope=0.0, height=0.0, half_width=0.05 * L, period=0.6 * L, phase=0.0)
@@ -47,6 +51,11 @@ def conditions(robot, pushes: int, seed: int = 0):
     rows.append((f"bumps {100 * h * L:.1f} cm ({h:g} L_R)", dict(flat, height=h * L, phase=0.3 * L), 0.0))
   for sl in SLOPES:
     rows.append((f"slope {100 * sl:+.0f}%", dict(flat, slope=sl), 0.0))
+  h = BUMP_HEIGHTS[0]
+  for k in range(bump_phases):
+    shift = (k + 0.5) / bump_phases
+    rows.append((f"bumps {100 * h * L:.1f} cm ({h:g} L_R), shifted {shift:.3f} period",
+                 dict(flat, height=h * L, phase=(0.3 + 0.6 * shift) * L), 0.0))
   return rows
 
 
@@ -55,10 +64,10 @@ def _batched_ground(rows) -> Ground:
 
 
 def evaluate(robot, params, *, pushes: int = 8, seed: int = 0, duration: float = 60.0,
-             long_duration: float = 90.0) -> list[dict]:
+             long_duration: float = 90.0, bump_phases: int = 0) -> list[dict]:
   """The robustness table of `params` (20,) as a list of rows (dicts)."""
   x = robot.space.check(np.asarray(params, np.float64))
-  rows = conditions(robot, pushes, seed)
+  rows = conditions(robot, pushes, seed, bump_phases)
   rows[0] = (f"flat {duration:g} s",) + rows[0][1:]
   batch = jnp.asarray(np.tile(x[None], (len(rows), 1)), jnp.float32)
   push = jnp.asarray([p for *_, p in rows], jnp.float32)
