@@ -5,7 +5,8 @@ The rule is tested on synthetic histories.  The run's machinery (a stopped insta
 the early end, the log and best.json saying which rule stopped each, an exact resume) on one
 tiny real sweep: test_sweep.py's sweep (its compiled functions, when both files run in one
 session), where 3 s walks never leave stage 1, so the final-stage test is replaced by one that
-always holds."""
+always holds, and the natural-speed instances count as improving through generation FORCED
+(always_final says why)."""
 
 import json
 import math
@@ -93,11 +94,25 @@ def test_option_is_checked_and_old_runs_resume_with_it_off():
 ARGS = SWEEP_ARGS + ["--generations", "12", "--patience", "1"]
 
 
+FORCED = 4
+
+
 @pytest.fixture(scope="module")
 def always_final(request):
-  """Every stage counts as final (3 s walks stay in stage 1)."""
+  """Every stage counts as final (3 s walks stay in stage 1), and the two natural-speed
+  instances count as improving through generation FORCED.  Whether an instance of 4
+  particles on 3 s walks improves in a given generation is float rounding, which differs
+  between CPUs (on one with AVX-512 no instance improved in generation 2, so every one
+  stopped there); with the schedule some instances run while the others stop, on any CPU."""
   mp = pytest.MonkeyPatch()
   mp.setattr(fitness, "at_final_stage", lambda stage, has_target: True)
+  update = P.update
+
+  def scheduled(p, *, improved, generation, has_target, **kw):
+    improved = improved or (not has_target and generation <= FORCED)
+    return update(p, improved=improved, generation=generation, has_target=has_target, **kw)
+
+  mp.setattr(P, "update", scheduled)
   request.addfinalizer(mp.undo)
 
 
@@ -126,8 +141,12 @@ def test_flat_instances_stop_and_the_run_ends_when_all_have(stopped):
       assert improved == (r["generation"] < stop)
       if r["generation"] >= stop:
         assert r["best_so_far"] == mine[stop - 2]["best_so_far"]
-  # Some instance improved in generation 2 and ran on past it (the rule is not a timer).
-  assert any(r["generation"] == 2 and r["status"] == "running" for r in rows)
+  # The natural instances improved (by the schedule) through generation FORCED and ran on
+  # past it: the rule is not a timer.
+  for run in (0, 1):
+    mine = [r for r in rows if r["run"] == run]
+    assert mine[0]["target_speed"] is None
+    assert all(r["status"] == "running" for r in mine if r["generation"] <= FORCED)
   best = json.loads((folder / "best.json").read_text())["runs"]
   by_run = {r: next(x["generation"] for x in rows if x["run"] == r and x["status"] == "stopped")
             for r in range(6)}
@@ -163,10 +182,13 @@ def jax_leaves(tree):
 def test_stopped_then_resumed_is_bit_identical(stopped, tmp_path):
   folder, _ = stopped
   other = tmp_path / "sw"
-  # Stop after generation 2, where some instances have stopped and others run.
-  res = RUNNER.invoke(cli.app, ARGS + ["--stop-after", "2", "--out", str(other)])
+  # Stop after the generation in which the first target instance stopped, while the
+  # natural ones (improving by the schedule) still run.
+  first = min(r["generation"] for r in _log(folder) if r["status"] == "stopped")
+  assert first <= FORCED
+  res = RUNNER.invoke(cli.app, ARGS + ["--stop-after", str(first), "--out", str(other)])
   assert res.exit_code == 0 and "continue with --resume" in res.output, res.output
-  assert {r["status"] for r in _log(other) if r["generation"] == 2} == {"running", "stopped"}
+  assert {r["status"] for r in _log(other) if r["generation"] == first} == {"running", "stopped"}
   res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(other), "--patience", "2"])
   assert res.exit_code == 2 and "--patience" in res.output          # the run keeps its own
   res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(other)])
