@@ -23,7 +23,7 @@ import numpy as np
 from jaxwalk.analysis import evaluate as ev
 from jaxwalk.analysis import gait as analysis
 from jaxwalk.analysis import report as rep
-from jaxwalk.assembly.config import ROBOTS_DIR, ConfigError, resolve_robot_dir
+from jaxwalk.assembly.config import ROBOTS_DIR, THESIS_TEXT, ConfigError, resolve_robot_dir
 from jaxwalk.assembly.params import load_params_file
 from jaxwalk.sim import rollout as R
 from jaxwalk.sim.robot import load_robot
@@ -31,7 +31,6 @@ from jaxwalk.sim.robot import load_robot
 DOCS_DIR = ROBOTS_DIR.parent / "docs"
 DEFAULT_OUT = DOCS_DIR / "results.md"
 ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
-THESIS_TEXT = ("speed", "cost_of_transport", "stride_length", "stride_period")
 
 
 def thesis_figures(name: str) -> dict:

@@ -278,7 +278,11 @@ POSE_JOINTS = ("hip", "knee", "trunk", "shoulder", "elbow")
 # robot.toml's tables; [thesis] holds the thesis's results for docs/results.md (analysis/results.py).
 ROBOT_TABLES = ("robot", "model", "sim", "gait", "fitness", "contact", "init_pose", "actuators",
                 "open_parameters", "armature", "overrides", "legacy", "thesis")
-THESIS_KEYS = ("speed", "cost_of_transport", "stride_length", "stride_period", "cot_target")
+# [thesis]: the figures as printed (text), and the CoT target issue 21 holds the gait to.
+THESIS_TEXT = ("speed", "cost_of_transport", "stride_length", "stride_period")
+THESIS_KEYS = THESIS_TEXT + ("cot_target",)
+# robot.toml's per-joint-kind tables ([actuators.joints], [armature], [legacy.torque_limit]).
+JOINT_KINDS = LEG_JOINTS + ("trunk",) + ARM_JOINTS
 
 
 def _engine(sim: _Reader) -> str:
@@ -316,9 +320,6 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
   folder = resolve_robot_dir(robot)
   path = folder / "robot.toml"
   r = _Reader(_load_toml(path), str(path)).only(*ROBOT_TABLES)
-  for table in r.table:
-    if table not in ("overrides", "legacy", "armature"):
-      r.sub(table)   # a table, not a stray value
   rob = r.sub("robot").only("name", "mjcf", "figures", "leg_length", "scaling_mass")
   model = r.sub("model").only("trunk_joint", "arms", "imu", "trunk_lean", "trailing_hfl")
   sim = r.sub("sim").only("dt", "init_duration", "engine")
@@ -362,7 +363,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
     types[name] = _actuator_type(tt.sub(name))
   needed = list(LEG_JOINTS) + (["trunk"] if trunk_joint else []) + (list(ARM_JOINTS) if arms else [])
   joint_types = {}
-  jt = act.sub("joints").only(*LEG_JOINTS, "trunk", *ARM_JOINTS)
+  jt = act.sub("joints").only(*JOINT_KINDS)
   for j in needed:
     name = jt.string(j)
     if name not in types:
@@ -371,7 +372,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
     joint_types[j] = name
   armature = {}
   if r.has("armature"):
-    arm = r.sub("armature").only(*LEG_JOINTS, "trunk", *ARM_JOINTS)
+    arm = r.sub("armature").only(*JOINT_KINDS)
     armature = {k: arm.number(k, nonneg=True) for k in arm.table}
   overrides = {}
   if r.has("overrides"):
@@ -382,7 +383,7 @@ def load_robot_config(robot: str | pathlib.Path, *, require_mjcf: bool = True) -
         overrides[f"{section}.{key}"] = sub.number(key)
   legacy_limit = {}
   if r.has("legacy") and r.sub("legacy").has("torque_limit"):
-    tl = r.sub("legacy").only("torque_limit").sub("torque_limit").only(*LEG_JOINTS, "trunk")
+    tl = r.sub("legacy").only("torque_limit").sub("torque_limit").only(*JOINT_KINDS)
     legacy_limit = {k: tl.number(k, positive=True) for k in tl.table}
   init_pose = {k: pose.number(k) for k in POSE_JOINTS
                if k in ("hip", "knee") or (k == "trunk" and trunk_joint) or (k in ARM_JOINTS and arms)}
