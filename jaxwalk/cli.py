@@ -547,8 +547,15 @@ def repeats(run_dir: pathlib.Path = typer.Argument(..., help="a run folder of se
   typer.echo(f"{robot.name}: {run_dir}, {len(entries)} instances (torques: {robot.torques.name})")
   typer.echo(rp.table(result))
   k = result["chosen"]
+  # choose ranks a gait on its actuators first, so a fallen choice may hide a leaning walker.
+  walker = any(not r["fell"] for r in result["instances"])
   if result["instances"][k]["fell"]:
-    typer.echo(f"\nno instance walks the flat 60 s: nothing to ship")
+    typer.echo("\nno instance walks the flat 60 s" + (" without leaning on a hardware stop"
+               if walker else "") + ": nothing to ship")
+  elif not robot.torques.legacy_replay and rp.leans_on_stops(result["instances"][k]):
+    typer.echo(f"\nevery instance that walks leans on a hardware stop (instance {k}: "
+               f"{result['instances'][k]['off_actuator']:.1f}% of one joint's torque impulse off "
+               "its actuator): jaxwalk ship would refuse it, nothing to ship")
   else:
     typer.echo(f"\nto ship: jaxwalk ship {run_dir} --run {k} --out robots/{robot.name}/params/natural.json")
   if out is not None:

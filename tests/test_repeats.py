@@ -64,3 +64,32 @@ def test_a_finished_run_gives_its_reevaluated_result_despite_its_kept_checkpoint
   assert [s["params"] for s in snaps] == [b["params"] for b in best]
   assert all("unfinished" not in s["note"] for s in snaps)
   assert rp.entries_of(run)[2]["seed"] == 3002
+
+
+def test_choose_passes_over_an_instance_that_leans_on_a_hardware_stop():
+  # WALK-MAN's walkman-natural-c, 2026-12-18: the one instance that walks took 28.9% of an
+  # ankle's torque impulse from its hardware stop.
+  rows = [_row(0, 12, 13, 8.0), _row(1, 11, 12, 9.0)]
+  rows[0]["off_actuator"], rows[1]["off_actuator"] = 28.7, 0.0
+  assert rp.leans_on_stops(rows[0]) and not rp.leans_on_stops(rows[1])
+  assert rp.choose(rows) == 1
+  text = rp.table({"instances": rows, "chosen": 0, "pushes": 8, "seed": 0})
+  assert "| 1 (best) |" in text and "| 0 |" in text
+  rows[1]["off_actuator"] = 6.0       # both lean: the better walker, marked as not shipped
+  assert rp.choose(rows) == 0
+  assert "| 0 (best; on a hardware stop, so not shipped) |" in rp.table(
+      {"instances": rows, "pushes": 8, "seed": 0})
+  rows[0]["off_actuator"] = 0.9       # under OFF_ACTUATOR_MAX (1%): a touch, not a lean
+  assert rp.choose(rows) == 0
+
+
+def test_off_actuator_of_a_kept_result_comes_from_its_flat_walk():
+  joints = {"ankle_L": {"off_actuator_share": 0.2764}, "knee_R": {"off_actuator_share": 0.0007}}
+  rows = [{"condition": "flat 60 s", "joints": joints},
+          {"condition": "push +0.1 m/s", "joints": {"hip_L": {"off_actuator_share": 0.9}}}]
+  assert rp.off_actuator(rows) == pytest.approx(27.64)
+  kept = _row(0, 12, 13, 8.0)
+  del kept["off_actuator"]
+  kept["evaluate"] = rows
+  assert rp.leans_on_stops(kept)
+  assert rp.off_actuator([{"condition": "flat 60 s"}]) is None

@@ -13,10 +13,12 @@ the layout it replays in.
 """
 
 import json
+from types import SimpleNamespace
 
 import pytest
 
 from conftest import SLOW
+from jaxwalk.search import ship
 from jaxwalk.sim import rollout as R
 from jaxwalk.assembly.config import ROBOTS_DIR
 from jaxwalk.sim.robot import load_robot
@@ -56,3 +58,20 @@ def test_shipped_gait_replays_within_two_percent(path):
     assert out["time_walked"] == pytest.approx(shipped["duration"])
   if target is not None and stored["stage"] == 4:
     assert abs(out["average_speed"] - target) < robot.cfg.v_margin
+  if not robot.torques.legacy_replay:   # issue 20: its torques are its actuators'
+    ship.check_actuators(out, robot)
+
+
+def test_ship_refuses_a_walk_on_a_hardware_stop():
+  # The numbers of walkman-natural-c's instance 3 (2026-12-18): its ankles on their stop 39% of
+  # the walk, 28.7% of the right ankle's torque impulse from the stop.
+  honest = SimpleNamespace(torques=SimpleNamespace(legacy_replay=False))
+  joint = {"off_actuator_share": 0.0, "stop_share": 0.0, "peak_stop_torque": 0.0}
+  replay = {"joints": {"hip_R": dict(joint), "ankle_R": dict(joint, off_actuator_share=0.2874,
+                                                                stop_share=0.3943, peak_stop_torque=141.1)}}
+  with pytest.raises(ship.ShipRefused, match="ankle_R takes 28.7%.*141.1 Nm"):
+    ship.check_actuators(replay, honest)
+  replay["joints"]["ankle_R"]["off_actuator_share"] = 0.0099    # a touch of the stop ships
+  ship.check_actuators(replay, honest)
+  replay["joints"]["ankle_R"]["off_actuator_share"] = 0.5       # the legacy physics is exempt
+  ship.check_actuators(replay, SimpleNamespace(torques=SimpleNamespace(legacy_replay=True)))

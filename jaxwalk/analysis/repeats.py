@@ -12,7 +12,8 @@ The thesis reports its natural gaits as the mean and SD over 4 independent optim
   human means) and the knee's flexion in early stance,
 
 and the mean, SD and count of each number over the instances (gait.stat).  Which instance
-ships is decided by `choose`: the issue's targets first, then the cost of transport.
+ships is decided by `choose`: a gait on its actuators first (joint_log.OFF_ACTUATOR_MAX, as
+`jaxwalk ship` demands), then the issue's targets, then the cost of transport.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from jaxwalk.analysis import evaluate as ev
 from jaxwalk.analysis import gait as A
 from jaxwalk.analysis import report as rep
+from jaxwalk.model.joint_log import OFF_ACTUATOR_MAX, worst_off_actuator
 
 # The conditions the issue's robustness target names (issue 21 "Targets"): a walk counts
 # towards `targets_survived` when its label starts with one of these.
@@ -45,11 +47,20 @@ COLUMNS = (("time_walked", "flat walk", "s", 1),
            ("ankle_r", "ankle r", "", 2),
            ("knee_flexion", "early-stance knee flexion", "rad", 3),
            ("survived", "evaluate walks survived", "", 0),
-           ("targets_survived", "target walks survived", "", 0))
+           ("targets_survived", "target walks survived", "", 0),
+           ("off_actuator", "most off-actuator torque of a joint", "%", 1))
 
 
 def is_target(condition: str) -> bool:
   return condition.startswith(TARGET_CONDITIONS) or TARGET_BUMP in condition
+
+
+def off_actuator(rows: list[dict]):
+  """Percent of the torque impulse of the joint that takes most of it from outside its actuator
+  (a hardware stop), over the flat 60 s walk of `jaxwalk evaluate`'s rows; None if unknown."""
+  flat = next((r for r in rows if r["condition"].startswith("flat")), None)
+  worst = worst_off_actuator(flat.get("joints")) if flat else None
+  return None if worst is None else 100.0 * worst[1]
 
 
 def instance_row(robot, params, *, pushes: int = 8, seed: int = 0) -> dict:
@@ -77,24 +88,44 @@ def instance_row(robot, params, *, pushes: int = 8, seed: int = 0) -> dict:
       "survived": int(sum(r["survived"] for r in rows)), "walks": len(rows),
       "targets_survived": int(sum(r["survived"] for r in targets)), "targets": len(targets),
       "failed": [r["condition"] for r in rows if not r["survived"]],
+      "off_actuator": off_actuator(rows),
       "evaluate": rows,
   }
 
 
+def leans_on_stops(row: dict) -> bool:
+  """Whether an instance's flat walk takes more of a joint's torque from outside its actuator
+  than a shipped gait may (joint_log.OFF_ACTUATOR_MAX)."""
+  oa = _filled(row)["off_actuator"]
+  return oa is not None and oa > 100.0 * OFF_ACTUATOR_MAX
+
+
 def choose(instances: list[dict]) -> int:
-  """The instance to ship: most target walks survived, then most walks of the whole set,
-  then the lowest cost of transport; where the nominal walk falls, the longest walk."""
+  """The instance to ship: one whose torques are its actuators' (else `jaxwalk ship` refuses
+  it), then most target walks survived, then most walks of the whole set, then the lowest cost
+  of transport; where the nominal walk falls, the longest walk."""
   def key(k):
-    r = instances[k]
+    r = _filled(instances[k])
+    leans = int(leans_on_stops(r))
     if r["fell"] or r["cot"] is None:
-      return (-r["targets_survived"], -r["survived"], 1, -(r.get("time_walked") or 0.0))
-    return (-r["targets_survived"], -r["survived"], 0, r["cot"])
+      return (leans, -r["targets_survived"], -r["survived"], 1, -(r.get("time_walked") or 0.0))
+    return (leans, -r["targets_survived"], -r["survived"], 0, r["cot"])
   return min(range(len(instances)), key=key)
+
+
+def _filled(r: dict) -> dict:
+  """An instance row with the numbers a row kept before they existed derived from its evaluate
+  rows (off_actuator, added 2026-12-18) or left unknown."""
+  r = dict(r)
+  if "off_actuator" not in r:
+    r["off_actuator"] = off_actuator(r.get("evaluate", []))
+  return r
 
 
 def summarize(instances: list[dict]) -> dict:
   """Mean, SD and count over the instances of every COLUMNS number."""
-  return {key: A.stat([r[key] for r in instances]) for key, *_ in COLUMNS}
+  rows = [_filled(r) for r in instances]
+  return {key: A.stat([r.get(key) for r in rows]) for key, *_ in COLUMNS}
 
 
 def repeats(robot, entries: list[dict], *, pushes: int = 8, seed: int = 0, echo=None) -> dict:
@@ -120,16 +151,20 @@ def _cell(v, digits):
 
 def table(result: dict) -> str:
   """Markdown: one row per instance, then mean +- SD (Fig. 5.1's form); "(best)" marks the
-  instance `choose` picks."""
+  instance `choose` picks (and says so where even it leans on a hardware stop)."""
   head = ["instance"] + [f"{label}" + (f" [{unit}]" if unit else "") for _, label, unit, _ in COLUMNS]
   lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * len(COLUMNS)]
-  for r in result["instances"]:
-    mark = " (best)" if r["instance"] == result["chosen"] else ""
+  # Recomputed, not read: a result kept before a rule of `choose` or a column existed.
+  rows = [_filled(r) for r in result["instances"]]
+  chosen, summary = choose(rows), summarize(rows)
+  for r in rows:
+    mark = "" if r["instance"] != chosen else (
+        " (best; on a hardware stop, so not shipped)" if leans_on_stops(r) else " (best)")
     lines.append(f"| {r['instance']}{mark} | " +
                  " | ".join(_cell(r[k], d) for k, _, _, d in COLUMNS) + " |")
   cells = []
   for k, _, _, d in COLUMNS:
-    st = result["summary"][k]
+    st = summary[k]
     d = max(d, 1)   # a mean of counts keeps a decimal
     cells.append("-" if st["mean"] is None else
                  f"{st['mean']:.{d}f}" + (f" +- {st['sd']:.{d}f}" if st["sd"] is not None else ""))

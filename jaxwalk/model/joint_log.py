@@ -78,6 +78,24 @@ def update(log: JointLog, x: JointStep, count, dt) -> JointLog:
       electrical_energy=log.electrical_energy + jnp.where(count, x.power * dt, 0.0))
 
 
+# A gait ships only if its torques are its actuators' (issue 20; the brief: no passive torque
+# that no motor makes): over its nominal walk, no joint may take more than this share of its
+# torque impulse from a hardware stop (or a soft limit acting on the joint).  Not zero, so a
+# brief touch of a stop in a stumble is not a refusal; the gaits shipped by 2026-12-18 take
+# 0.0, and no instance of NAO's, CoMan's or Atlas's thesis-scale experiment more than 0.0004
+# (docs/provenance/*/natural-repeats.json).
+OFF_ACTUATOR_MAX = 0.01
+
+
+def worst_off_actuator(joints: dict | None):
+  """(joint, share) of the joint with the largest off_actuator_share in a `joints` dict of
+  rollout's metrics (rollout.joint_dict); None where there is none."""
+  if not joints:
+    return None
+  name = max(joints, key=lambda j: joints[j]["off_actuator_share"])
+  return name, float(joints[name]["off_actuator_share"])
+
+
 def off_actuator_share(log: JointLog):
   """Share of each joint's torque impulse that did not come from its actuator (0 if none)."""
   total = log.passive_impulse + log.actuator_impulse

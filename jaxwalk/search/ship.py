@@ -8,6 +8,11 @@ written (ShipRefused) -- unless `replay_metrics` and both walks survive: then th
 "metrics" are the replay's (what a replay on this kind of machine gives, and what
 tests/test_shipped_params.py checks) and the run's own nominal walk is kept beside them as
 "metrics_in_run".
+
+A gait whose replay takes more than joint_log.OFF_ACTUATOR_MAX of any joint's torque impulse
+from something other than the joint's actuator (a hardware stop) is refused too: a robot could
+not walk it on its motors (issue 20).  The legacy torques are exempt: their kept files record
+that physics for comparison.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ import json
 import pathlib
 
 from jaxwalk.assembly.config import ConfigError
+from jaxwalk.model.joint_log import OFF_ACTUATOR_MAX, worst_off_actuator
 
 KEYS = ("time_walked", "distance", "average_speed", "cost_of_transport", "fitness")
 TOLERANCE = 0.01
@@ -34,6 +40,19 @@ def run_entry(run_dir: pathlib.Path, index: int) -> dict:
   if not 0 <= index < len(runs):
     raise ConfigError(f"--run {index}: {run_dir} holds runs 0..{len(runs) - 1}")
   return dict(runs[index])
+
+
+def check_actuators(replay: dict, robot) -> None:
+  """ShipRefused if the replay leans on a joint's hardware stop (module docstring)."""
+  worst = worst_off_actuator(replay.get("joints"))
+  if robot.torques.legacy_replay or worst is None or worst[1] <= OFF_ACTUATOR_MAX:
+    return
+  name, share = worst
+  stop = replay["joints"][name]
+  raise ShipRefused(
+      f"{name} takes {share:.1%} of its torque impulse from outside its actuator (on its "
+      f"hardware stop {stop['stop_share']:.1%} of the walk, up to {stop['peak_stop_torque']:.1f} Nm); "
+      f"a shipped gait takes at most {OFF_ACTUATOR_MAX:.0%} (issue 20: every torque from the robot's actuators)")
 
 
 def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: str = "") -> dict:
@@ -66,6 +85,7 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
         f"the replay differs from the run's nominal walk (fell {bool(replay['fell'])} vs "
         f"{bool(stored['fell'])}; " + ", ".join(f"{k} {replay[k]:.3f} vs {stored[k]:.3f}"
                                                for k in KEYS if stored[k] is not None) + ")")
+  check_actuators(replay, robot)
   entry["run_dir"] = run_dir.name
   entry["source"] = (f"run {run_dir.name}, result {index}" + (f" ({provenance})" if provenance else
                      " (the run folder is not kept; its commands are in 'commands')"))
