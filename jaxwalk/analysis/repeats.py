@@ -105,7 +105,7 @@ def choose(instances: list[dict]) -> int:
   it), then most target walks survived, then most walks of the whole set, then the lowest cost
   of transport; where the nominal walk falls, the longest walk."""
   def key(k):
-    r = _filled(instances[k])
+    r = instances[k]
     leans = int(leans_on_stops(r))
     if r["fell"] or r["cot"] is None:
       return (leans, -r["targets_survived"], -r["survived"], 1, -(r.get("time_walked") or 0.0))
@@ -116,10 +116,9 @@ def choose(instances: list[dict]) -> int:
 def _filled(r: dict) -> dict:
   """An instance row with the numbers a row kept before they existed derived from its evaluate
   rows (off_actuator, added 2026-12-18) or left unknown."""
-  r = dict(r)
-  if "off_actuator" not in r:
-    r["off_actuator"] = off_actuator(r.get("evaluate", []))
-  return r
+  if "off_actuator" in r:
+    return r
+  return {**r, "off_actuator": off_actuator(r.get("evaluate", []))}
 
 
 def summarize(instances: list[dict]) -> dict:
