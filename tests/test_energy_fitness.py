@@ -115,3 +115,71 @@ def test_nao_searches_with_the_knee_term_and_the_others_without():
   from jaxwalk.sim.robot import load_robot
   assert params_for(load_robot("nao"), 15.0).swing_knee_flexion == pytest.approx(1.0)
   assert params_for(load_robot("coman"), 15.0).swing_knee_flexion == 0.0
+
+
+def test_actuator_factor_by_hand():
+  """docs/model.md 11.6: 1 up to the 1% allowance, then down 0.5 over ten points to 0.5."""
+  from jaxwalk.model.fitness import FitnessParams, actuator_factor
+  p = FitnessParams(d_min=15.0, duration=60.0, speed_sigma=0.1, v_margin=0.05, cot_sigma=10.0,
+                    off_actuator_max=0.01)
+  assert float(actuator_factor(0.0, p)) == pytest.approx(1.0)     # every torque the motor's
+  assert float(actuator_factor(0.01, p)) == pytest.approx(1.0)    # a brush of a stop: free
+  assert float(actuator_factor(0.06, p)) == pytest.approx(0.75)   # 1 - 0.5 (0.05 / 0.1)
+  assert float(actuator_factor(0.11, p)) == pytest.approx(0.5)
+  assert float(actuator_factor(0.29, p)) == pytest.approx(0.5)    # walkman-natural-c run 3's ankles
+  assert actuator_factor(0.29, p._replace(off_actuator_max=0.0)) == 1.0   # off
+
+
+def test_the_actuator_factor_is_on_for_honest_torques_only():
+  """A walk on its stops scores less in the honest torques; the legacy gaits' fitness is
+  replayed as it was found."""
+  from jaxwalk.model.fitness import params_for
+  from jaxwalk.model.joint_log import OFF_ACTUATOR_MAX
+  from jaxwalk.sim.robot import load_robot
+  assert params_for(load_robot("coman"), 15.0).off_actuator_max == OFF_ACTUATOR_MAX == 0.01
+  assert params_for(load_robot("coman", torques="legacy"), 15.0).off_actuator_max == 0.0
+
+
+def test_runs_keep_the_fitness_they_were_started_with():
+  """A run started before the actuator factor resumes without it (one fitness per run); a
+  new run has it."""
+  from jaxwalk.search.launch import new_config
+  from jaxwalk.search.run import config_from_json, robot_for_run
+  from jaxwalk.sim.robot import load_robot
+  old = config_from_json({"robot": "coman", "runs": [{"target_speed": 0.5, "seed": 0}],
+                          "torques": "honest"})
+  assert old.actuator_fitness is False
+  assert robot_for_run(old).actuator_fitness is False
+  assert robot_for_run(old) is robot_for_run(old)          # one robot, one compile
+  new = config_from_json({"robot": "coman", "runs": [{"target_speed": 0.5, "seed": 0}],
+                          "torques": "honest", "actuator_fitness": True})
+  assert robot_for_run(new).actuator_fitness is True
+  assert new_config(load_robot("coman"), [0.5]).actuator_fitness is True
+  assert new_config(load_robot("coman", torques="legacy"), [0.5]).actuator_fitness is False
+
+
+def test_a_walk_on_its_stops_keeps_part_of_its_fitness():
+  """rollout.metrics applies the factor: the same 60 s walk (20 m, survived) with one joint
+  taking 6% of its torque impulse from its stop scores 0.75 of what it would score without
+  the factor, and the same as an honest walk once the factor is off."""
+  from jaxwalk.assembly.params import load_params_file
+  from jaxwalk.search.run import config_from_json, robot_for_run
+  from jaxwalk.sim import rollout, walker
+  from jaxwalk.sim.robot import load_robot
+  on = load_robot("coman")
+  off = robot_for_run(config_from_json({"robot": "coman", "runs": [{"target_speed": None, "seed": 0}],
+                                        "torques": "honest"}))
+  x = load_params_file("robots/coman/params/natural.json", on.space)
+  s = walker.initial_states(on, jnp.asarray(x, jnp.float32)[None], jnp.zeros((1,)))
+  n = len(on.actuators)
+  passive = jnp.zeros((1, n)).at[0, 2].set(6.0)           # 6 / (6 + 94) = 6% on joint 2
+  s = s._replace(steps_alive=jnp.full((1,), on.steps(60.0), jnp.int32),
+                 x_last=s.x_start + 20.0, x_init_end=s.x_start + 1.0,
+                 energy=jnp.full((1,), 31.0 * 19.0 * 5.0),   # CoT about 5
+                 joints=s.joints._replace(passive_impulse=passive,
+                                          actuator_impulse=jnp.full((1, n), 94.0)))
+  fit = lambda r: float(rollout.metrics(r, s, 60.0, 0.0, False).fitness[0])
+  assert 200.0 < fit(off) <= 300.0                     # survived: the cost-of-transport stage
+  assert fit(on) == pytest.approx(0.75 * fit(off), rel=1e-5)
+  honest = s._replace(joints=s.joints._replace(passive_impulse=jnp.zeros((1, n))))
+  assert float(rollout.metrics(on, honest, 60.0, 0.0, False).fitness[0]) == pytest.approx(fit(off))

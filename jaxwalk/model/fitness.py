@@ -9,7 +9,9 @@ plus the current stage's score:
      v_margin, or after T when stage 3 is off; it is then the third stage)
 T is the rollout duration; d_min is given for the reference duration (60 s) and scales
 with T, so short rollouts keep the same demand on speed.  A robot may add a swing-knee
-flexion factor (robot.toml [fitness] swing_knee_flexion, knee_factor) from stage 2 on.
+flexion factor (robot.toml [fitness] swing_knee_flexion, knee_factor) from stage 2 on, and
+every honest-torque walk has the actuator factor (actuator_factor, docs/model.md section
+11.6): a walk that leans on its hardware stops scores less from stage 2 on.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import jax.numpy as jnp
+
+from jaxwalk.model.joint_log import OFF_ACTUATOR_MAX
 
 
 class FitnessParams(NamedTuple):
@@ -26,6 +30,8 @@ class FitnessParams(NamedTuple):
   v_margin: float         # [m/s]
   cot_sigma: float        # [J/(m kg)]
   swing_knee_flexion: float = 0.0   # [rad] target mean peak swing-knee flexion, 0: off
+  off_actuator_max: float = 0.0     # share of a joint's torque impulse from outside its
+                                    # actuator that costs nothing (actuator_factor); 0: off
 
 
 def params_for(robot, duration: float) -> FitnessParams:
@@ -33,7 +39,8 @@ def params_for(robot, duration: float) -> FitnessParams:
   cfg = robot.cfg
   return FitnessParams(d_min=cfg.d_min * duration / cfg.reference_duration, duration=duration,
                        speed_sigma=cfg.speed_sigma, v_margin=cfg.v_margin, cot_sigma=robot.cot_sigma,
-                       swing_knee_flexion=cfg.swing_knee_flexion)
+                       swing_knee_flexion=cfg.swing_knee_flexion,
+                       off_actuator_max=OFF_ACTUATOR_MAX if robot.actuator_fitness else 0.0)
 
 
 def knee_factor(mean_flexion, p: FitnessParams):
@@ -44,6 +51,26 @@ def knee_factor(mean_flexion, p: FitnessParams):
   if p.swing_knee_flexion <= 0.0:
     return 1.0
   return 0.5 + 0.5 * jnp.clip(mean_flexion / p.swing_knee_flexion, 0.0, 1.0)
+
+
+# Past the allowance, the factor falls linearly to its floor over this many percentage points
+# of off-actuator share, so a walk that takes 11% of some joint's torque from a stop keeps half
+# its fitness: a gait `jaxwalk ship` would refuse cannot outscore an honest one a stage below.
+ACTUATOR_FACTOR_SPAN = 0.10
+ACTUATOR_FACTOR_FLOOR = 0.5
+
+
+def actuator_factor(worst_share, p: FitnessParams):
+  """The brief: every joint torque made by the robot's actuator.  worst_share: the largest
+  share of any joint's torque impulse that came from outside its actuator (a hardware stop,
+  or a soft limit acting on the joint; joint_log.off_actuator_share).  Up to the allowance
+  p.off_actuator_max (the ship rule's, joint_log.OFF_ACTUATOR_MAX) the factor is 1, then
+  1 - 0.5 clip((share - allowance) / 0.1, 0, 1); 1 when the term is off (allowance 0: the
+  legacy torques, and runs started before the factor existed)."""
+  if p.off_actuator_max <= 0.0:
+    return 1.0
+  over = jnp.clip((worst_share - p.off_actuator_max) / ACTUATOR_FACTOR_SPAN, 0.0, 1.0)
+  return 1.0 - (1.0 - ACTUATOR_FACTOR_FLOOR) * over
 
 
 TARGET_STAGE = 4     # the stage of a walk at its target speed

@@ -60,7 +60,8 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
                          sigma=pick(sigma, "sigma"), init=init, init_params=init_vector(init, robot),
                          reevaluations=pick(reevaluations, "reevaluations"),
                          obstacles=not flat, perturb=not no_pushes, trials=pick(trials, "trials"),
-                         torques=robot.torques.name, patience=pick(patience, "patience"))
+                         torques=robot.torques.name, patience=pick(patience, "patience"),
+                         actuator_fitness=robot.actuator_fitness)
 
 
 def open_run(folder, cfg: OptimizerConfig, *, command: str | None = None,

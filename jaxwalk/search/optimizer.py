@@ -67,6 +67,9 @@ class OptimizerConfig:
   torques: str = "honest"       # the torque variant (config.TORQUES) the walks are simulated in
   patience: int = DEFAULTS["patience"]   # stop an instance at its final stage once its best has
                                 # not improved for this many generations; 0: off (patience.py)
+  actuator_fitness: bool = True  # the fitness's actuator factor (fitness.actuator_factor): a
+                                # walk leaning on its hardware stops scores less; off for the
+                                # legacy torques and the runs started before it (run.LEGACY_DEFAULTS)
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
@@ -121,6 +124,9 @@ class Optimizer:
     if robot.torques.name != cfg.torques:
       raise ValueError(f"the run walks in torques variant {cfg.torques!r}, the robot was loaded "
                        f"in {robot.torques.name!r}")
+    if robot.actuator_fitness != cfg.actuator_fitness:
+      raise ValueError(f"the run's fitness has the actuator factor {'on' if cfg.actuator_fitness else 'off'}, "
+                       "the robot was loaded with it the other way (search.run.robot_for_run)")
     self.robot, self.cfg = robot, cfg
     self.ground = flat_ground() if ground is None else ground
     self.es = CMA_ES(population_size=cfg.popsize, solution=jnp.zeros(len(robot.space.names)))

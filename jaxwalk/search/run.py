@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import functools
 import hashlib
 import json
 import os
@@ -39,7 +40,7 @@ from jaxwalk.search import patience as patience_mod
 from jaxwalk.search.checkpoint import Checkpoints
 from jaxwalk.assembly.config import ConfigError
 from jaxwalk.search.optimizer import GenerationStats, OptimizerConfig, Optimizer, RunSpec
-from jaxwalk.sim.robot import load_robot
+from jaxwalk.sim.robot import Robot, load_robot
 
 PACKAGES = ("jaxwalk", "jax", "jaxlib", "mujoco", "mujoco-mjx", "evosax", "optax", "orbax-checkpoint",
             "numpy")
@@ -118,7 +119,10 @@ LEGACY_DEFAULTS = {"perturb": False, "obstacles": False, "trials": 1,
                    # runs before the torque variants (2026-12-17) walked in today's "legacy"
                    "torques": "legacy",
                    # runs before patience ran every instance to its budget
-                   "patience": 0}
+                   "patience": 0,
+                   # runs before the fitness's actuator factor (2026-12-18) scored a walk on
+                   # its hardware stops like any other
+                   "actuator_fitness": False}
 
 
 def config_from_json(d: dict) -> OptimizerConfig:
@@ -126,6 +130,21 @@ def config_from_json(d: dict) -> OptimizerConfig:
   d["runs"] = tuple(RunSpec(**r) for r in d["runs"])
   d["init_params"] = tuple(d.get("init_params", ()))
   return OptimizerConfig(**d)
+
+
+def robot_for_run(cfg: OptimizerConfig) -> Robot:
+  """The robot as the run walks it: its torque variant, and its fitness with or without the
+  actuator factor as the run was started (a run keeps one fitness for all its generations)."""
+  return _robot_for(cfg.robot, cfg.torques, cfg.actuator_fitness)
+
+
+@functools.lru_cache(maxsize=None)
+def _robot_for(name: str, torques: str, actuator_fitness: bool) -> Robot:
+  # Cached, as load_robot is: one Robot object per setting, so compiled functions are shared.
+  robot = load_robot(name, torques=torques)
+  if robot.actuator_fitness != actuator_fitness:
+    robot = dataclasses.replace(robot, actuator_fitness=actuator_fitness)
+  return robot
 
 
 def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig,
@@ -193,7 +212,7 @@ def snapshot_best(run_dir: str | pathlib.Path) -> list[dict]:
   finished = finished_generation(run_dir)
   if finished is not None and latest_checkpoint_number(run_dir) <= finished:
     return finished_best(run_dir)
-  robot = load_robot(cfg.robot, torques=cfg.torques)
+  robot = robot_for_run(cfg)
   opt = Optimizer.shared(robot, cfg)
   ckpt = Checkpoints(run_dir / "checkpoints")
   try:
@@ -281,7 +300,7 @@ class Run:
                           "or choose another --out")
       self.cfg = cfg
       self.commands = []
-    self.robot = load_robot(self.cfg.robot, torques=self.cfg.torques)
+    self.robot = robot_for_run(self.cfg)
     try:
       self.opt = Optimizer.shared(self.robot, self.cfg, devices=devices)
     except ValueError as e:

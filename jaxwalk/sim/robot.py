@@ -122,6 +122,8 @@ class Robot:
   mass: float                 # [kg], from the MJCF
   weight: float               # [N]
   dt: float
+  actuator_fitness: bool = True   # the fitness's actuator factor is on (fitness.actuator_factor):
+                                  # off in the legacy torques, and for runs started before it
 
   @property
   def name(self) -> str:
@@ -390,7 +392,7 @@ def _load(folder: str, torques: str) -> Robot:
       limit_damping=g[f"{tq.stops}.damping"], push_only_stops=tq.push_only_stops,
       soft_limits=np.array([human.soft_limits[_kind_of(j)] for j in joints], np.float64),
       soft_stiffness=g["soft_limits.stiffness"], soft_damping=g["soft_limits.damping"],
-      soft_on_joint=tq.soft_limits == "joint", torques=tq,
+      soft_on_joint=tq.soft_limits == "joint", torques=tq, actuator_fitness=not tq.legacy_replay,
       upper=upper, gait=gait,
       reflex=ReflexConstants(s_min=human.s_min, s_max=human.s_max, k_phi=human.k_phi, weight=weight,
                              trailing_hfl=_trailing_hfl(cfg, human, tq)),

@@ -77,10 +77,13 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
   fit, stage = fitness_mod.staged_fitness(distance, time_walked, speed, cot, fell, fp,
                                           target_speed, has_target)
   flexion = s.swing_flex_sum / jnp.maximum(s.swing_count, 1).astype(jnp.float32)
-  fit = jnp.where(stage >= 2, fit * fitness_mod.knee_factor(flexion, fp), fit)
+  j = s.joints
+  off_share = joint_log.off_actuator_share(j)
+  factor = fitness_mod.knee_factor(flexion, fp) * fitness_mod.actuator_factor(
+      jnp.max(off_share, axis=-1), fp)
+  fit = jnp.where(stage >= 2, fit * factor, fit)
   walking_steps = jnp.maximum(s.steps_alive - robot.steps(robot.init.duration), 1)
   share = lambda n: n / walking_steps[..., None].astype(jnp.float32)
-  j = s.joints
   return Metrics(distance=distance, time_walked=time_walked, average_speed=speed,
                  cost_of_transport=cot, fitness=fit, stage=stage, steps=s.steps_alive,
                  fell=fell, walked_after_init=walked, diverged=s.diverged,
@@ -88,7 +91,7 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
                  electrical_cot=j.electrical_energy / (robot.mass * jnp.maximum(walked, _MIN_WALK)),
                  soft_share=share(j.soft_steps), saturation_share=share(j.sat_steps),
                  torque_limit_share=share(j.limit_steps), soft_peak=j.soft_peak,
-                 speed_peak=j.speed_peak, off_actuator_share=joint_log.off_actuator_share(j))
+                 speed_peak=j.speed_peak, off_actuator_share=off_share)
 
 
 def _initial_states(robot: Robot, params, push):
