@@ -165,7 +165,8 @@ def test_cli_rollout_json():
   out = json.loads(result.output.strip().splitlines()[-1])
   assert set(out) == {"distance", "time_walked", "average_speed", "cost_of_transport", "fitness",
                       "stage", "steps", "fell", "time_on_stop", "peak_stop_torque", "stops",
-                      "swing_knee_flexion", "electrical_cost_of_transport", "joints", "torques"}
+                      "swing_knee_flexion", "electrical_cost_of_transport", "joints", "torques",
+                      "off_actuator_share", "actuator_factor"}
   assert out["torques"] == "honest"
   assert set(out["joints"]["knee_L"]) == {
       "soft_share", "stop_share", "saturation_share", "torque_limit_share", "peak_stop_torque",

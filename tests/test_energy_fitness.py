@@ -181,5 +181,7 @@ def test_a_walk_on_its_stops_keeps_part_of_its_fitness():
   fit = lambda r: float(rollout.metrics(r, s, 60.0, 0.0, False).fitness[0])
   assert 200.0 < fit(off) <= 300.0                     # survived: the cost-of-transport stage
   assert fit(on) == pytest.approx(0.75 * fit(off), rel=1e-5)
+  shown = rollout.metrics_dict(rollout.metrics(on, s, 60.0, 0.0, False), 0, on)
+  assert shown["off_actuator_share"] == pytest.approx(0.06) and shown["actuator_factor"] == 0.75
   honest = s._replace(joints=s.joints._replace(passive_impulse=jnp.zeros((1, n))))
   assert float(rollout.metrics(on, honest, 60.0, 0.0, False).fitness[0]) == pytest.approx(fit(off))

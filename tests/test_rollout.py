@@ -24,7 +24,7 @@ def test_single_rollout_metrics_and_trajectory():
   coman = load_robot("coman")
   out = R.rollout(coman, coman.space.mid, duration=DURATION, record=True)
   tr = out.pop("trajectory")
-  assert set(out) == set(R.METRICS) | {"stops", "joints", "torques"}
+  assert set(out) == set(R.METRICS) | {"stops", "joints", "torques", "actuator_factor"}
   assert all(np.isfinite(v) for v in out.values() if isinstance(v, float))
   n = int(round(DURATION / coman.dt)) // R.RECORD_EVERY
   assert tr["qpos"].shape == (n, coman.mj_model.nq)

@@ -35,7 +35,7 @@ CHUNK = 500          # steps per early-stop check
 RECORD_EVERY = 10    # steps between trajectory samples
 METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport",
            "electrical_cost_of_transport", "fitness", "stage", "steps", "fell", "time_on_stop",
-           "peak_stop_torque", "swing_knee_flexion")
+           "peak_stop_torque", "swing_knee_flexion", "off_actuator_share")
 COT_COUNTS, ECOT_COUNTS = joint_log.COT_COUNTS, joint_log.ECOT_COUNTS
 _MIN_WALK = 0.1      # [m] walked after initiation below which no cost of transport exists
 
@@ -371,16 +371,22 @@ def metrics_dict(m: Metrics, index: int | None = None, robot: Robot | None = Non
   time_on_stop is the largest share of the walking time (after initiation) any joint spent
   beyond its hardware range, peak_stop_torque the largest hardware-stop torque; with the
   robot given, `stops` names them per joint and `joints` holds every joint's log
-  (joint_dict), and `torques` names the variant.
+  (joint_dict), `torques` names the variant and `actuator_factor` is the fitness's factor
+  for off_actuator_share, the largest share of a joint's torque impulse not from its actuator.
   """
   pick = (lambda a: np.asarray(a)) if index is None else (lambda a: np.asarray(a)[index])
   walked = float(pick(m.walked_after_init))
   cot = float(pick(m.cost_of_transport))
   ecot = float(pick(m.electrical_cot))
   share, peak = pick(m.stop_share), pick(m.stop_peak)
+  worst = float(np.max(pick(m.off_actuator_share)))
   extra = {"time_on_stop": float(np.max(share)), "peak_stop_torque": float(np.max(peak)),
-           "swing_knee_flexion": float(pick(m.swing_knee_flexion))}
+           "swing_knee_flexion": float(pick(m.swing_knee_flexion)),
+           "off_actuator_share": round(worst, 4)}
   if robot is not None:
+    # What the fitness kept of itself for that share (from stage 2 on; model.md 11.6).
+    extra["actuator_factor"] = round(float(fitness_mod.actuator_factor(
+        worst, fitness_mod.params_for(robot, 60.0))), 4)
     extra["stops"] = {j: {"share": round(float(a), 4), "peak_torque": round(float(b), 3)}
                       for j, a, b in zip(robot.actuators, share, peak)}
     extra["joints"] = joint_dict(m, robot, pick)
