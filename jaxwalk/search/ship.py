@@ -68,6 +68,9 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
   robot = load_robot(entry["robot"], torques=entry.get("torques"))
   x = [entry["params"][n] for n in robot.space.names]
   replay = R.rollout(robot, x, target_speed=entry["target_speed"], duration=entry["duration"])
+  # First, as it is the rule a replay of a run from before the fitness's actuator factor can
+  # also fail on its fitness (the replay's has the factor), and this says why.
+  check_actuators(replay, robot)
   stored = entry["metrics"]
   bad = [k for k in KEYS if stored[k] is not None
          and abs(replay[k] - stored[k]) > TOLERANCE * abs(stored[k])]
@@ -85,7 +88,6 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
         f"the replay differs from the run's nominal walk (fell {bool(replay['fell'])} vs "
         f"{bool(stored['fell'])}; " + ", ".join(f"{k} {replay[k]:.3f} vs {stored[k]:.3f}"
                                                for k in KEYS if stored[k] is not None) + ")")
-  check_actuators(replay, robot)
   entry["run_dir"] = run_dir.name
   entry["source"] = (f"run {run_dir.name}, result {index}" + (f" ({provenance})" if provenance else
                      " (the run folder is not kept; its commands are in 'commands')"))
