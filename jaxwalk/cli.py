@@ -418,7 +418,7 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
       "" if run.cfg.perturb else ", no pushes") + (f", {run.cfg.trials} walks per particle"
                                                    if run.cfg.trials > 1 else "") + (
       f", patience {run.cfg.patience}" if run.cfg.patience else "") + (
-      "" if run.cfg.actuator_fitness or run.cfg.torques == "legacy"
+      "" if run.cfg.actuator_fitness or run.robot.torques.legacy_replay
       else ", fitness without the actuator factor (a run from before it)")
   header = (f"{run.dir}: {run.robot.name}, {shape} x {run.cfg.popsize} particles in one batch "
             f"over {run.opt.n_devices} device(s), {run.cfg.duration:g} s rollouts on {ground}, "
