@@ -417,6 +417,7 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
   ground = ("flat ground" if not run.cfg.obstacles else "bumps") + (
       "" if run.cfg.perturb else ", no pushes") + (f", {run.cfg.trials} walks per particle"
                                                    if run.cfg.trials > 1 else "") + (
+      " (the first on flat ground)" if run.cfg.flat_trial else "") + (
       f", patience {run.cfg.patience}" if run.cfg.patience else "") + (
       "" if run.cfg.actuator_fitness or run.robot.torques.legacy_replay
       else ", fitness without the actuator factor (a run from before it)")

@@ -62,6 +62,36 @@ def test_each_trial_meets_the_bumps_at_its_own_phase(coman):
   assert np.ndim(one.phase) == 0
 
 
+def test_with_a_flat_trial_every_particles_first_walk_is_on_flat_ground(coman):
+  # The WALK-MAN searches of 2026-12-17/18 found gaits that the bumps carried for 15 s and
+  # that fell within 6 s on flat ground; with flat_trial the first of the K walks is flat.
+  opt = Optimizer(coman, _cfg(coman, trials=3, flat_trial=True))
+  g = opt.search_ground(opt.init())
+  height = np.asarray(g.height).reshape(3, 8)
+  assert np.all(height[0] == 0.0)
+  np.testing.assert_allclose(height[1:], coman.gains["search.bump_height"], rtol=1e-6)
+  # the bumped trials keep the phases they had without it
+  plain = Optimizer(coman, _cfg(coman, trials=3)).search_ground(opt.init())
+  np.testing.assert_array_equal(np.asarray(g.phase), np.asarray(plain.phase))
+
+
+@pytest.mark.parametrize("kw, why", [(dict(trials=1), "one trial"),
+                                     (dict(trials=2, obstacles=False), "flat ground")])
+def test_a_flat_trial_without_bumps_or_a_second_trial_is_refused(coman, kw, why):
+  with pytest.raises(ValueError, match=f"flat_trial needs .* with {why}"):
+    Optimizer(coman, _cfg(coman, flat_trial=True, **kw))
+
+
+def test_new_runs_get_the_flat_trial_where_it_applies_old_runs_do_not(coman):
+  from jaxwalk.search import launch, run
+  assert launch.new_config(coman, [None], trials=2).flat_trial is True
+  assert launch.new_config(coman, [None], trials=1).flat_trial is False      # a sweep's default
+  assert launch.new_config(coman, [None], trials=2, flat=True).flat_trial is False
+  old = run.config_to_json(launch.new_config(coman, [None], trials=2))
+  del old["flat_trial"]
+  assert run.config_from_json(old).flat_trial is False
+
+
 def test_a_generation_over_per_trial_bumps_scores_every_particle(coman):
   # One ground per walk goes through the device split with the walks (sharding.shard_batch).
   opt = Optimizer(coman, _cfg(coman, trials=2))

@@ -55,13 +55,15 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
   if runs[-1].seed > MAX_SEED:
     raise ConfigError(f"--seed {seed}: the last instance's seed {runs[-1].seed} is over {MAX_SEED}")
   init = pick(init, "init")
+  trials = pick(trials, "trials")
   return OptimizerConfig(robot=robot_reference(robot), runs=runs, popsize=pick(popsize, "popsize"),
                          generations=pick(generations, "generations"), duration=duration,
                          sigma=pick(sigma, "sigma"), init=init, init_params=init_vector(init, robot),
                          reevaluations=pick(reevaluations, "reevaluations"),
-                         obstacles=not flat, perturb=not no_pushes, trials=pick(trials, "trials"),
+                         obstacles=not flat, perturb=not no_pushes, trials=trials,
                          torques=robot.torques.name, patience=pick(patience, "patience"),
-                         actuator_fitness=robot.actuator_fitness)
+                         actuator_fitness=robot.actuator_fitness,
+                         flat_trial=not flat and trials >= 2)
 
 
 def open_run(folder, cfg: OptimizerConfig, *, command: str | None = None,

@@ -70,6 +70,11 @@ class OptimizerConfig:
   actuator_fitness: bool = True  # the fitness's actuator factor (fitness.actuator_factor): a
                                 # walk leaning on its hardware stops scores less; off for the
                                 # legacy torques and the runs started before it (run.LEGACY_DEFAULTS)
+  flat_trial: bool = False      # with obstacles and two or more trials, every particle's first
+                                # walk is on flat ground and the others on the bumps: a gait the
+                                # bumps happen to carry can still fall on flat ground (the
+                                # WALK-MAN searches of 2026-12-17/18); launch.new_config turns it
+                                # on wherever it applies
 
   def identity(self) -> dict:
     """The fields a resumed run must match (all but the generation budget)."""
@@ -124,6 +129,9 @@ class Optimizer:
     if robot.torques.name != cfg.torques:
       raise ValueError(f"the run walks in torques variant {cfg.torques!r}, the robot was loaded "
                        f"in {robot.torques.name!r}")
+    if cfg.flat_trial and not (cfg.obstacles and cfg.trials >= 2):
+      raise ValueError("flat_trial needs the bumps (obstacles) and at least two trials: with "
+                       f"{'flat ground' if not cfg.obstacles else 'one trial'} it has no walk to move")
     if robot.actuator_fitness != cfg.actuator_fitness:
       raise ValueError(f"the run's fitness has the actuator factor {'on' if cfg.actuator_fitness else 'off'}, "
                        "the robot was loaded with it the other way (search.run.robot_for_run)")
@@ -261,7 +269,7 @@ class Optimizer:
     walks): where one generation's bumps fall decides a whole generation's fitness (a
     CoMan search from its shipped gait saw generations where every walk fell within 4 s
     next to ones where the best walked 60 s), so a particle's mean over phases is the
-    fairer score."""
+    fairer score.  With cfg.flat_trial the first trial walks flat ground instead."""
     if not self.cfg.obstacles:
       return self.ground
     g = self.robot.gains
@@ -274,7 +282,13 @@ class Optimizer:
     walks = self.n_runs * self.cfg.popsize
     phase = jnp.repeat(period * jax.random.uniform(key, (K,), jnp.float32), walks)
     row = bumps(g["search.bump_height"], g["search.bump_half_width"], period)
-    return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, phase.shape), row)._replace(phase=phase)
+    row = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, phase.shape), row)._replace(phase=phase)
+    if self.cfg.flat_trial:
+      # Trial 0 of every particle on flat ground (bumps of height 0): the ground the
+      # re-evaluation and `jaxwalk evaluate` start from.
+      first = jnp.arange(K * walks) < walks
+      row = row._replace(height=jnp.where(first, 0.0, row.height))
+    return row
 
   def _generation_fn(self, s: OptState, active):
     asked = self._ask(s)

@@ -122,7 +122,9 @@ LEGACY_DEFAULTS = {"perturb": False, "obstacles": False, "trials": 1,
                    "patience": 0,
                    # runs before the fitness's actuator factor (2026-12-18) scored a walk on
                    # its hardware stops like any other
-                   "actuator_fitness": False}
+                   "actuator_fitness": False,
+                   # runs before the flat trial (2026-12-18) walked every trial on the bumps
+                   "flat_trial": False}
 
 
 def config_from_json(d: dict) -> OptimizerConfig:
