@@ -32,6 +32,16 @@ def test_choose_prefers_targets_then_walks_then_cot():
   assert rp.choose(rows) == 1
 
 
+def test_choose_passes_over_a_walk_without_strides():
+  # walkman-natural-e, 2026-12-18: instances 1 and 3 both walked 60 s (11 of 15 walks, CoT
+  # 9.53 and 9.56); instance 1's right foot never left the ground after 3.8 s (no strides).
+  rows = [_row(1, 10, 11, 9.53), _row(3, 10, 11, 9.56)]
+  rows[1]["stride_length"] = 1.408
+  assert rp.choose(rows) == 1
+  rows[0]["stride_length"] = 1.2      # both stride: the lower CoT again
+  assert rp.choose(rows) == 0
+
+
 def test_summary_is_mean_and_sample_sd():
   rows = [_row(k, 12, 16, c, speed=v) for k, (c, v) in enumerate([(6.0, 0.5), (8.0, 0.7),
                                                                    (7.0, 0.6), (9.0, 0.8)])]

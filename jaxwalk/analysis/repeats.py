@@ -102,14 +102,17 @@ def leans_on_stops(row: dict) -> bool:
 
 def choose(instances: list[dict]) -> int:
   """The instance to ship: one whose torques are its actuators' (else `jaxwalk ship` refuses
-  it), then most target walks survived, then most walks of the whole set, then the lowest cost
-  of transport; where the nominal walk falls, the longest walk."""
+  it), then one that strides (its flat walk has strides: walkman-natural-e's instance 1 walked
+  60 s with its right foot never leaving the ground), then most target walks survived, then
+  most walks of the whole set, then the lowest cost of transport; where the nominal walk
+  falls, the longest walk."""
   def key(k):
     r = instances[k]
     leans = int(leans_on_stops(r))
     if r["fell"] or r["cot"] is None:
-      return (leans, -r["targets_survived"], -r["survived"], 1, -(r.get("time_walked") or 0.0))
-    return (leans, -r["targets_survived"], -r["survived"], 0, r["cot"])
+      return (leans, 1, -r["targets_survived"], -r["survived"], 1, -(r.get("time_walked") or 0.0))
+    shuffles = int(not r.get("stride_length"))
+    return (leans, shuffles, -r["targets_survived"], -r["survived"], 0, r["cot"])
   return min(range(len(instances)), key=key)
 
 
