@@ -13,7 +13,7 @@ import dataclasses
 import pathlib
 
 from jaxwalk.assembly.config import ROBOTS_DIR, ConfigError
-from jaxwalk.search.optimizer import OptimizerConfig, RunSpec
+from jaxwalk.search.optimizer import OptimizerConfig, RunSpec, flat_trial_applies
 from jaxwalk.search.checks import (DEFAULTS, DEFAULT_SEED, MAX_SEED, check_duration, check_run_options,
                                    check_speed)
 from jaxwalk.search.run import Run
@@ -63,7 +63,7 @@ def new_config(robot, targets, *, repeats: int = 1, seed: int | None = None,
                          obstacles=not flat, perturb=not no_pushes, trials=trials,
                          torques=robot.torques.name, patience=pick(patience, "patience"),
                          actuator_fitness=robot.actuator_fitness,
-                         flat_trial=not flat and trials >= 2)
+                         flat_trial=flat_trial_applies(not flat, trials))
 
 
 def open_run(folder, cfg: OptimizerConfig, *, command: str | None = None,

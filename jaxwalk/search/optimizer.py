@@ -107,6 +107,12 @@ class GenerationStats(NamedTuple):
   fitness: jax.Array         # (R, P) every particle's fitness (before the bound penalty)
 
 
+def flat_trial_applies(obstacles: bool, trials: int) -> bool:
+  """Whether a run can walk a particle's first trial on flat ground: it has the bumps and a
+  second trial to keep on them (OptimizerConfig.flat_trial)."""
+  return obstacles and trials >= 2
+
+
 def particle_stage(stage, trials: int):
   """(K N,) stages of the walks, trial-major as the optimizer lays them out -> (N,) each
   particle's lowest: a particle is only as far as its worst walk."""
@@ -129,7 +135,7 @@ class Optimizer:
     if robot.torques.name != cfg.torques:
       raise ValueError(f"the run walks in torques variant {cfg.torques!r}, the robot was loaded "
                        f"in {robot.torques.name!r}")
-    if cfg.flat_trial and not (cfg.obstacles and cfg.trials >= 2):
+    if cfg.flat_trial and not flat_trial_applies(cfg.obstacles, cfg.trials):
       raise ValueError("flat_trial needs the bumps (obstacles) and at least two trials: with "
                        f"{'flat ground' if not cfg.obstacles else 'one trial'} it has no walk to move")
     if robot.actuator_fitness != cfg.actuator_fitness:
