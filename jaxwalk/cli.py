@@ -650,7 +650,7 @@ def ship(run_dir: pathlib.Path = typer.Argument(..., help="a finished run folder
   """Ship a gait: replay a finished run's result alone and write it as a params file.
 
   Refused (exit 1, nothing written) if the one-walk replay does not give the run's recorded
-  walk within 1%; the file keeps the parameters, metrics, seeds, commands, devices and
+  walk within 1%, leans on a hardware stop, or survives without striding; the file keeps the parameters, metrics, seeds, commands, devices and
   versions that made it.
   """
   from jaxwalk.search.ship import ShipRefused, ship as do_ship

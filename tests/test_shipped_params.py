@@ -75,3 +75,19 @@ def test_ship_refuses_a_walk_on_a_hardware_stop():
   ship.check_actuators(replay, honest)
   replay["joints"]["ankle_R"]["off_actuator_share"] = 0.5       # the legacy physics is exempt
   ship.check_actuators(replay, SimpleNamespace(torques=SimpleNamespace(legacy_replay=True)))
+
+
+def test_ship_refuses_a_walk_that_does_not_stride():
+  # walkman-natural-e's instance 1 replayed for its search's 15 s (2026-12-18): the right foot
+  # struck twice, then slid along the ground; no stride to analyse.  Its instance 3: 8 and 9.
+  import numpy as np
+  def analysis(left, right, strides):
+    return {"heel_strikes": {"L": np.arange(left, dtype=float), "R": np.arange(right, dtype=float)},
+            "strides": np.zeros((strides, 2))}
+  with pytest.raises(ship.ShipRefused, match="heel strikes L 10, R 2, 0 strides"):
+    ship.check_strides(analysis(10, 2, 0))
+  ship.check_strides(analysis(9, 8, 4))
+  with pytest.raises(ship.ShipRefused, match="L 2, R 9"):       # either foot
+    ship.check_strides(analysis(2, 9, 3))
+  with pytest.raises(ship.ShipRefused, match="0 strides"):      # strikes, but none analysed
+    ship.check_strides(analysis(3, 3, 0))

@@ -13,6 +13,10 @@ A gait whose replay takes more than joint_log.OFF_ACTUATOR_MAX of any joint's to
 from something other than the joint's actuator (a hardware stop) is refused too: a robot could
 not walk it on its motors (issue 20).  The legacy torques are exempt: their kept files record
 that physics for comparison.
+
+A gait whose replay survives without striding (a foot that never leaves the ground, slid
+along it: walkman-natural-e's instance 1) is refused as well: it is not a walk, and its gait
+has no strides to analyse.  Each foot must strike the ground MIN_HEEL_STRIKES times.
 """
 
 from __future__ import annotations
@@ -25,6 +29,9 @@ from jaxwalk.model.joint_log import OFF_ACTUATOR_MAX, worst_off_actuator
 
 KEYS = ("time_walked", "distance", "average_speed", "cost_of_transport", "fitness")
 TOLERANCE = 0.01
+# A 60 s walk of any of the robots strikes each heel 30 times or more; three leaves room for a
+# short replay and none for a foot that slides.
+MIN_HEEL_STRIKES = 3
 
 
 class ShipRefused(Exception):
@@ -53,6 +60,18 @@ def check_actuators(replay: dict, robot) -> None:
       f"{name} takes {share:.1%} of its torque impulse from outside its actuator (on its "
       f"hardware stop {stop['stop_share']:.1%} of the walk, up to {stop['peak_stop_torque']:.1f} Nm); "
       f"a shipped gait takes at most {OFF_ACTUATOR_MAX:.0%} (issue 20: every torque from the robot's actuators)")
+
+
+def check_strides(analysis: dict) -> None:
+  """ShipRefused if a surviving walk's feet do not both strike the ground (module docstring).
+  analysis: gait.analyze's result of the replay."""
+  strikes = {side: len(t) for side, t in analysis["heel_strikes"].items()}
+  short = [f"{side} {n}" for side, n in sorted(strikes.items()) if n < MIN_HEEL_STRIKES]
+  if short or not len(analysis["strides"]):
+    raise ShipRefused(
+        f"the walk does not stride: heel strikes {', '.join(f'{s} {n}' for s, n in sorted(strikes.items()))}"
+        f", {len(analysis['strides'])} strides analysed (a foot that never leaves the ground is "
+        f"not a walk; a shipped gait strikes each heel at least {MIN_HEEL_STRIKES} times)")
 
 
 def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: str = "") -> dict:
@@ -88,6 +107,9 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
         f"the replay differs from the run's nominal walk (fell {bool(replay['fell'])} vs "
         f"{bool(stored['fell'])}; " + ", ".join(f"{k} {replay[k]:.3f} vs {stored[k]:.3f}"
                                                for k in KEYS if stored[k] is not None) + ")")
+  if not replay["fell"]:
+    from jaxwalk.analysis.report import simulate_and_analyze
+    check_strides(simulate_and_analyze(robot, x, duration=entry["duration"])["analysis"])
   entry["run_dir"] = run_dir.name
   entry["source"] = (f"run {run_dir.name}, result {index}" + (f" ({provenance})" if provenance else
                      " (the run folder is not kept; its commands are in 'commands')"))
