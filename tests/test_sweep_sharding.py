@@ -134,15 +134,15 @@ def _devices_in_fresh_process(**env_overrides):
   return proc
 
 
-@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="the default needs 2 cores")
-def test_two_host_devices_by_default():
+def test_one_host_device_by_default():
+  # One since the batch compacts (rollout.COMPACT_FACTOR): see sharding.use_cpu_cores.
   made, count = _devices_in_fresh_process().stdout.split()
-  assert made == "2" and count == "2"
-
-
-def test_one_host_device_when_asked():
-  made, count = _devices_in_fresh_process(JAXWALK_CPU_DEVICES="1").stdout.split()
   assert made == "None" and count == "1"
+
+
+def test_two_host_devices_when_asked():
+  made, count = _devices_in_fresh_process(JAXWALK_CPU_DEVICES="2").stdout.split()
+  assert made == "2" and count == "2"
 
 
 # With two host devices on two cores, every device's copy of the (replicated) CMA-ES ask

@@ -39,19 +39,22 @@ def _count_from_env(name: str) -> int | None:
     raise ValueError(f"{name}={text!r}: expected a device count") from None
 
 
-DEFAULT_CPU_DEVICES = 2   # host devices the CLI makes unless told (measured on 2 cores, below)
+DEFAULT_CPU_DEVICES = 1   # host devices the CLI makes unless told (measured on 2 cores, below)
 
 
 def use_cpu_cores(count: int | None = None) -> int | None:
   """Make XLA's host platform `count` devices (default $JAXWALK_CPU_DEVICES, else
   DEFAULT_CPU_DEVICES on a machine of that many cores or more), so that a generation's walks,
-  sharded over the mesh, keep more cores busy: on one host device XLA overlaps only a step's
-  independent operations, and two devices on a 2-core machine ran 1.10x-1.48x faster at
-  batch 100-1600 and a CoMan sweep generation (2000 walks) 1.18x, synced (BENCHMARKS.md, "Every core
-  a host device"); four lost.  JAXWALK_CPU_DEVICES=1 keeps jax's one.  Must run before jax
-  creates its backends (the CLI calls it first); afterwards, or where XLA_FLAGS already sets
-  the count, it changes nothing and returns None.  On a GPU machine the host devices exist
-  beside the GPUs and jax.devices() still lists the GPUs."""
+  sharded over the mesh, keep more cores busy.  On one host device XLA overlaps only a step's
+  independent operations; two devices on a 2-core machine ran 1.10x-1.48x faster at batch
+  100-1600 of walks that all walk, and a CoMan sweep generation 1.18x, synced (BENCHMARKS.md,
+  "Every core a host device"), but since the batch shrinks as its walks end
+  (rollout.COMPACT_FACTOR) one device runs a search generation faster: 44 s against 63 s
+  for a sweep-like batch of 2000 walks, real CoMan sweep generations ~100 s against ~400 s
+  (BENCHMARKS.md, "Compaction"), so one is the default.  JAXWALK_CPU_DEVICES=2 asks for two.
+  Must run before jax creates its backends (the CLI calls it first); afterwards, or where
+  XLA_FLAGS already sets the count, it changes nothing and returns None.  On a GPU machine
+  the host devices exist beside the GPUs and jax.devices() still lists the GPUs."""
   from jax._src import xla_bridge
   flags = os.environ.get("XLA_FLAGS", "")
   if HOST_COUNT_FLAG in flags or xla_bridge.backends_are_initialized():

@@ -3,7 +3,8 @@
 `rollout(robot, params)` runs one walk and returns its metrics (and, with record=True, a
 decimated trajectory).  `rollout_batch(robot, params[B, 20])` runs B walks as one jitted
 call; it is what the optimizer uses.  Both compile once per robot, duration and batch size
-and stop early, chunk by chunk, once every walk in the batch has ended.
+and stop early, chunk by chunk, once every walk in the batch has ended; a large batch goes
+on in a smaller one once few of its walks are still walking (COMPACT_FACTOR, the same walks).
 
 Metric names (also the JSON keys): distance [m], time_walked [s], average_speed [m/s],
 cost_of_transport [J/(m kg)] (the muscles' metabolic energy after initiation, model.md §11:
@@ -32,6 +33,15 @@ from jaxwalk.assembly.config import check_duration
 from jaxwalk.sim.robot import Robot, load_robot
 
 CHUNK = 500          # steps per early-stop check
+# Compaction (the "lanes" layout): once no more than 1/COMPACT_FACTOR of a batch's walks are
+# still walking, they go on in a batch that much smaller, down to COMPACT_MIN walks (per
+# device).  A search's walks end at very different times (a sweep generation's median walk
+# falls in its first 15 s, its longest walks 60 s), and a vmapped step costs the whole
+# batch whether its walks have ended or not.  Below ~100 walks a walk-step costs more
+# (BENCHMARKS.md: 1.29 us at batch 1600, 1.73 at 100 on this CPU), so smaller batches
+# save little; each size is one more compiled loop.
+COMPACT_FACTOR = 4
+COMPACT_MIN = 32
 RECORD_EVERY = 10    # steps between trajectory samples
 METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport",
            "electrical_cost_of_transport", "fitness", "stage", "steps", "fell", "time_on_stop",
@@ -154,9 +164,34 @@ def _to_lanes(states):
   return states._replace(qpos=states.qpos.T, qvel=states.qvel.T)
 
 
+def compaction_sizes(batch: int, minimum: int = COMPACT_MIN, factor: int = COMPACT_FACTOR) -> list[int]:
+  """The batch sizes a lanes batch walks in: batch, batch // factor, ... while >= minimum."""
+  sizes = [batch]
+  while sizes[-1] // factor >= max(minimum, 1):
+    sizes.append(sizes[-1] // factor)
+  return sizes
+
+
+def _take_walks(walks, keep, g_axis):
+  """(states in lanes, params, ground) of the walks `keep`."""
+  states, p, g = walks
+  states = walker.WalkerState(*[jax.tree_util.tree_map(lambda a: jnp.take(a, keep, axis=ax), f)
+                                for f, ax in zip(states, _LANE_AXES)])
+  g = g if g_axis is None else jax.tree_util.tree_map(lambda a: a[keep], g)
+  return states, jax.tree_util.tree_map(lambda a: a[keep], p), g
+
+
+def _scatter_lanes(full, part, index):
+  """`full` (lanes) with walks `index` replaced by those of `part`."""
+  def put(a, b, ax):
+    return a.at[..., index].set(b) if ax == -1 else a.at[index].set(b)
+  return walker.WalkerState(*[jax.tree_util.tree_map(lambda a, b: put(a, b, ax), f, g)
+                              for f, g, ax in zip(full, part, _LANE_AXES)])
+
+
 @functools.lru_cache(maxsize=None)
 def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int | None = None,
-                 sync_axis: str | None = None):
+                 sync_axis: str | None = None, compact_min: int = COMPACT_MIN):
   """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
 
   `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.  The
@@ -171,6 +206,10 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
   the same walks, another compiled program, so float32 rounding may differ).  XLA:CPU's host devices meet in the collectives after the loop and abort a
   program whose devices arrive more than 40 s apart (rendezvous.cc, no flag), which a NAO
   generation's uneven falls reached on two host devices.
+
+  compact_min: in the "lanes" layout, the smallest batch the walks still walking move to
+  (COMPACT_FACTOR, compaction_sizes); a batch below COMPACT_FACTOR * compact_min is never
+  compacted.  Under sync_axis the devices move together (on the largest device's count).
   """
   if unroll is None and robot.cfg.engine == "pallas":
     from jaxwalk.sim import kernel
@@ -196,6 +235,17 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       return chunk_fn
     return lambda states, i: jax.lax.cond(jnp.any(states.alive), lambda s: chunk_fn(s, i),
                                           lambda s: s, states)
+
+  def most_alive(states):
+    """The number of walks still walking (under sync_axis: on the device with the most)."""
+    n = jnp.sum(states.alive.astype(jnp.int32))
+    return n if sync_axis is None else jax.lax.pmax(n, sync_axis)
+
+  def unless_done_lanes(chunk_fn):
+    if sync_axis is None:
+      return chunk_fn
+    return lambda c, i: jax.lax.cond(jnp.any(c[0].alive), lambda c: chunk_fn(c, i),
+                                     lambda c: c, c)
 
   def run_reference(params, ground: Ground, push):
     rp = as_reflex_params(params)
@@ -229,30 +279,49 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       # Every buffer of one walk's step small, so that XLA:CPU runs it on one thread with
       # no hand-offs (delay.SMALL_BYTES): the delay line split, the step index carried.
       states = states._replace(delay=delay.split(states.delay, robot.delays, 0))
-    else:
-      # The step index is shared by the batch (in_axes None): see walker.step.
-      step = jax.vmap(step, in_axes=(_LANE_AXES, 0, g_axis, None), out_axes=_LANE_AXES)
-      states = _to_lanes(states)
 
-    def chunk(states, i):
-      if kind == "single":
+      def chunk(states, i):
         body = lambda c, _: ((step(c[0], rp, ground, c[1]), c[1] + 1), None)
         return jax.lax.scan(body, (states, i * CHUNK), None, length=CHUNK)[0][0]
-      body = lambda s, k: (step(s, rp, ground, k), None)
-      ks = i * CHUNK + jnp.arange(CHUNK, dtype=jnp.int32)
-      return jax.lax.scan(body, states, ks)[0]
-    chunk = unless_done(chunk)
+      chunk = unless_done(chunk)
 
-    def loop(c):
-      states, i = c
-      return chunk(states, i), i + 1
+      def loop(c):
+        states, i = c
+        return chunk(states, i), i + 1
 
-    states, i = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
-    if kind == "single":
+      states, i = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
       states = states._replace(delay=delay.join(states.delay, robot.delays, robot.delay_length,
                                                 i * CHUNK))
       return jax.tree_util.tree_map(lambda a: a[None], states)
-    return _to_lanes(states)
+
+    # The step index is shared by the batch (in_axes None): see walker.step.
+    step = jax.vmap(step, in_axes=(_LANE_AXES, 0, g_axis, None), out_axes=_LANE_AXES)
+
+    def lanes_chunk(c, i):
+      states, p, g = c
+      body = lambda s, k: (step(s, p, g, k), None)
+      ks = i * CHUNK + jnp.arange(CHUNK, dtype=jnp.int32)
+      return jax.lax.scan(body, states, ks)[0], p, g
+    lanes_chunk = unless_done_lanes(lanes_chunk)
+
+    def loop(c):
+      walks, i = c
+      return lanes_chunk(walks, i), i + 1
+
+    full = _to_lanes(states)
+    walks, index, i = (full, rp, ground), jnp.arange(params.shape[0]), jnp.int32(0)
+    sizes = compaction_sizes(params.shape[0], compact_min)
+    for smaller in sizes[1:]:
+      # Walk at this size while more than `smaller` walks (on any device) are walking...
+      walks, i = jax.lax.while_loop(lambda c: cond((c[0][0], c[1])) & (most_alive(c[0][0]) > smaller),
+                                    loop, (walks, i))
+      # ...then on with the first `smaller` of them, the walking ones first (the rest ended,
+      # frozen: their states are final).
+      full = _scatter_lanes(full, walks[0], index)
+      keep = jnp.argsort(jnp.logical_not(walks[0].alive), stable=True)[:smaller]
+      walks, index = _take_walks(walks, keep, g_axis), index[keep]
+    walks, i = jax.lax.while_loop(lambda c: cond((c[0][0], c[1])), loop, (walks, i))
+    return _to_lanes(_scatter_lanes(full, walks[0], index))
 
   return jax.jit(run)
 
