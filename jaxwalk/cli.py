@@ -692,8 +692,8 @@ def import_urdf(urdf: pathlib.Path = typer.Argument(..., help="the robot's URDF 
 
 
 def main():
-  # Before any command touches jax: host devices ($JAXWALK_CPU_DEVICES, default 2), so a
-  # generation's batch is sharded over the cores of a CPU machine (sharding.use_cpu_cores).
+  # Before any command touches jax: host devices ($JAXWALK_CPU_DEVICES, default 1: one
+  # compacting device beats two on a 2-core search, sharding.use_cpu_cores).
   from jaxwalk.search import sharding
   try:
     sharding.use_cpu_cores()
