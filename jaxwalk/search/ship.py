@@ -86,7 +86,10 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
   entry = run_entry(run_dir, index)
   robot = load_robot(entry["robot"], torques=entry.get("torques"))
   x = [entry["params"][n] for n in robot.space.names]
-  replay = R.rollout(robot, x, target_speed=entry["target_speed"], duration=entry["duration"])
+  # Recorded: the same walk as an unrecorded replay (rollout's record path steps as its
+  # one-walk layout does), and its trajectory gives the strides below.
+  replay = R.rollout(robot, x, target_speed=entry["target_speed"], duration=entry["duration"],
+                     record=True)
   # First, as it is the rule a replay of a run from before the fitness's actuator factor can
   # also fail on its fitness (the replay's has the factor), and this says why.
   check_actuators(replay, robot)
@@ -108,8 +111,8 @@ def ship(run_dir, index: int, out, *, replay_metrics: bool = False, provenance: 
         f"{bool(stored['fell'])}; " + ", ".join(f"{k} {replay[k]:.3f} vs {stored[k]:.3f}"
                                                for k in KEYS if stored[k] is not None) + ")")
   if not replay["fell"]:
-    from jaxwalk.analysis.report import simulate_and_analyze
-    check_strides(simulate_and_analyze(robot, x, duration=entry["duration"])["analysis"])
+    from jaxwalk.analysis.report import analyze_walk
+    check_strides(analyze_walk(robot, replay, x, duration=entry["duration"])["analysis"])
   entry["run_dir"] = run_dir.name
   entry["source"] = (f"run {run_dir.name}, result {index}" + (f" ({provenance})" if provenance else
                      " (the run folder is not kept; its commands are in 'commands')"))

@@ -228,24 +228,19 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       alive = jax.lax.psum(alive.astype(jnp.int32), sync_axis) > 0
     return (i < n_chunks) & alive
 
-  def unless_done(chunk_fn):
+  def unless_done(chunk_fn, states_of=lambda c: c):
     """Under sync_axis a device whose own walks have all ended skips its chunks (frozen
-    walks stay as they are) while the others finish."""
+    walks stay as they are) while the others finish.  states_of: the WalkerState of the
+    chunk's carry."""
     if sync_axis is None:
       return chunk_fn
-    return lambda states, i: jax.lax.cond(jnp.any(states.alive), lambda s: chunk_fn(s, i),
-                                          lambda s: s, states)
+    return lambda c, i: jax.lax.cond(jnp.any(states_of(c).alive), lambda c: chunk_fn(c, i),
+                                     lambda c: c, c)
 
   def most_alive(states):
     """The number of walks still walking (under sync_axis: on the device with the most)."""
     n = jnp.sum(states.alive.astype(jnp.int32))
     return n if sync_axis is None else jax.lax.pmax(n, sync_axis)
-
-  def unless_done_lanes(chunk_fn):
-    if sync_axis is None:
-      return chunk_fn
-    return lambda c, i: jax.lax.cond(jnp.any(c[0].alive), lambda c: chunk_fn(c, i),
-                                     lambda c: c, c)
 
   def run_reference(params, ground: Ground, push):
     rp = as_reflex_params(params)
@@ -302,7 +297,7 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
       body = lambda s, k: (step(s, p, g, k), None)
       ks = i * CHUNK + jnp.arange(CHUNK, dtype=jnp.int32)
       return jax.lax.scan(body, states, ks)[0], p, g
-    lanes_chunk = unless_done_lanes(lanes_chunk)
+    lanes_chunk = unless_done(lanes_chunk, lambda c: c[0])
 
     def loop(c):
       walks, i = c
