@@ -1,13 +1,14 @@
 """A search-like batch with and without compaction, on one host device and on several.
 
     python bench/bench_compaction.py [--robot coman] [--batch 2000] [--duration 12]
-                                     [--sigma 0.1] [--configs 1:none,1:32,2:none,2:32]
+                                     [--sigma 0.1] [--configs 1:none,1:32,2:none,2:32,1:32:2]
 
 The batch is what a search generation walks: B parameter vectors drawn around the robot's
 shipped natural gait (each moved by a normal draw of sigma times its range, clipped to its
 bounds, seed 1), each on its own phase of the search's row of bumps with a push drawn as a
-search's, so its walks end at very different times.  Each configuration `DEVICES:MIN` runs
-rollout._simulate_fn with compact_min MIN ("none": never compacted) on DEVICES host devices
+search's, so its walks end at very different times.  Each configuration `DEVICES:MIN[:FACTOR]` runs
+rollout._simulate_fn with compact_min MIN ("none": never compacted) and compact_factor FACTOR
+(default rollout.COMPACT_FACTOR) on DEVICES host devices
 (sharded and synced as the optimizer runs it), once to compile and once timed; the table
 gives the timed run, the first call (compile included), and whether its walks are the first
 configuration's (steps walked, walk by walk).  Run it on an otherwise idle machine: the
@@ -31,9 +32,11 @@ def main(argv=None) -> None:
   ap.add_argument("--sigma", type=float, default=0.1)
   ap.add_argument("--configs", default="1:none,1:32,2:none,2:32")
   args = ap.parse_args(argv)
-  configs = [(int(d), None if m == "none" else int(m))
-             for d, m in (c.split(":") for c in args.configs.split(","))]
-  most = max(d for d, _ in configs)
+  configs = []
+  for c in args.configs.split(","):
+    d, m, *f = c.split(":")
+    configs.append((int(d), None if m == "none" else int(m), int(f[0]) if f else None))
+  most = max(c[0] for c in configs)
   if most > 1:
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
                                f" --xla_force_host_platform_device_count={most}").strip()
@@ -62,9 +65,11 @@ def main(argv=None) -> None:
   ground = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float32), ground)
   push = R.push_speeds(jax.random.PRNGKey(1), B, robot.perturbation_speed)
   rows, first = [], None
-  for devices, minimum in configs:
+  for devices, minimum, factor in configs:
     cm = 10**9 if minimum is None else minimum
-    f = R._simulate_fn(robot, n, compact_min=cm, sync_axis=sharding.AXIS if devices > 1 else None)
+    factor = factor or R.COMPACT_FACTOR
+    f = R._simulate_fn(robot, n, compact_min=cm, compact_factor=factor,
+                       sync_axis=sharding.AXIS if devices > 1 else None)
     if devices > 1:
       f = sharding.shard_batch(f, sharding.make_mesh(devices))
     t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push)); t_first = time.perf_counter() - t
@@ -73,7 +78,7 @@ def main(argv=None) -> None:
     same = "-" if first is None else ("yes" if np.array_equal(steps, first) else
                                       f"no ({int(np.sum(steps != first))} differ)")
     first = steps if first is None else first
-    sizes = R.compaction_sizes(B // devices, cm)
+    sizes = R.compaction_sizes(B // devices, cm, factor)
     rows.append((devices, "none" if minimum is None else minimum, "/".join(map(str, sizes)),
                  t_run, t_first, same, float(np.median(steps)) * robot.cfg.dt, float(steps.max()) * robot.cfg.dt))
     print(rows[-1], flush=True)

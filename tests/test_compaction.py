@@ -5,9 +5,9 @@ devices move to the smaller size together.  Runs in a subprocess (two host devic
 when jax starts).
 
 16 walks of CoMan's shipped gait, each parameter moved by a draw of 0.15 of its range: most
-fall within the 4 s (2.6-3.9 s), two or three walk to the end; with compact_min 2 the batch
-moves to 4 walks (8 -> 2 per device on two) once no more than that many walk on (on any
-device), so the last walks run in the small batch.  On this CPU the compacted walks were the
+fall within the 4 s (2.6-3.9 s), two or three walk to the end; with compact_min 4 the batch
+halves (rollout.COMPACT_FACTOR) to 8 and then 4 walks (8 -> 4 per device on two) once no more
+than that many walk on (on any device), so the last walks run in the smallest batch.  On this CPU the compacted walks were the
 same to the last bit (2026-12-18); float32 may round another way in a batch of another size,
 which over 4 s would show as a small difference, so the floats are compared at 1e-4."""
 
@@ -24,12 +24,15 @@ from jaxwalk.sim import rollout as R
 
 
 def test_compaction_sizes_by_hand():
-  assert R.compaction_sizes(2000, 32) == [2000, 500, 125]     # 125 // 4 = 31 < 32
-  assert R.compaction_sizes(1000, 32) == [1000, 250, 62]
-  assert R.compaction_sizes(128, 32) == [128, 32]
-  assert R.compaction_sizes(100, 32) == [100]                 # a test's batch: never compacted
-  assert R.compaction_sizes(16, 2) == [16, 4]
-  assert R.compaction_sizes(1, 32) == [1]
+  assert R.COMPACT_FACTOR == 2 and R.COMPACT_MIN == 32
+  assert R.compaction_sizes(2000) == [2000, 1000, 500, 250, 125, 62]   # 62 // 2 = 31 < 32
+  assert R.compaction_sizes(2000, 32, 4) == [2000, 500, 125]           # 125 // 4 = 31 < 32
+  assert R.compaction_sizes(1000, 32, 4) == [1000, 250, 62]
+  assert R.compaction_sizes(128, 32, 4) == [128, 32]
+  assert R.compaction_sizes(100, 32, 4) == [100]
+  assert R.compaction_sizes(63) == [63]                               # never compacted
+  assert R.compaction_sizes(16, 2, 4) == [16, 4]
+  assert R.compaction_sizes(1) == [1]
 
 
 SCRIPT = textwrap.dedent("""
@@ -49,9 +52,9 @@ SCRIPT = textwrap.dedent("""
     n = robot.steps(4.0)
     ground, push = R.flat_ground(), jnp.zeros((16,), jnp.float32)
     runs = {"plain": R._simulate_fn(robot, n, "lanes", compact_min=10**9),
-            "compacted": R._simulate_fn(robot, n, "lanes", compact_min=2),
+            "compacted": R._simulate_fn(robot, n, "lanes", compact_min=4),
             "compacted on 2 devices": sharding.shard_batch(
-                R._simulate_fn(robot, n, "lanes", sync_axis=sharding.AXIS, compact_min=2),
+                R._simulate_fn(robot, n, "lanes", sync_axis=sharding.AXIS, compact_min=4),
                 sharding.make_mesh(2))}
     out = {}
     for name, f in runs.items():

@@ -50,7 +50,7 @@ def use_cpu_cores(count: int | None = None) -> int | None:
   100-1600 of walks that all walk, and a CoMan sweep generation 1.18x, synced (BENCHMARKS.md,
   "Every core a host device"), but since the batch shrinks as its walks end
   (rollout.COMPACT_FACTOR) one device runs a search generation faster: 44 s against 63 s
-  for a sweep-like batch of 2000 walks, real CoMan sweep generations ~100 s against ~400 s
+  for a sweep-like batch of 2000 walks (quartering; halving is faster still), real CoMan sweep generations ~100 s against ~400 s
   (BENCHMARKS.md, "Compaction"), so one is the default.  JAXWALK_CPU_DEVICES=2 asks for two.
   Must run before jax creates its backends (the CLI calls it first); afterwards, or where
   XLA_FLAGS already sets the count, it changes nothing and returns None.  On a GPU machine

@@ -39,8 +39,11 @@ CHUNK = 500          # steps per early-stop check
 # falls in its first 15 s, its longest walks 60 s), and a vmapped step costs the whole
 # batch whether its walks have ended or not.  Below ~100 walks a walk-step costs more
 # (BENCHMARKS.md: 1.29 us at batch 1600, 1.73 at 100 on this CPU), so smaller batches
-# save little; each size is one more compiled loop.
-COMPACT_FACTOR = 4
+# save little; each size is one more compiled loop (~20 s to compile on 2 cores).  Halving
+# rather than quartering ran a sweep-like batch of 2000 walks 1.21x faster (98.3 -> 81.2 s;
+# down to 8 walks 75.5 s, not worth two more loops in every test's compile): BENCHMARKS.md,
+# "Compaction".
+COMPACT_FACTOR = 2
 COMPACT_MIN = 32
 RECORD_EVERY = 10    # steps between trajectory samples
 METRICS = ("distance", "time_walked", "average_speed", "cost_of_transport",
@@ -191,7 +194,8 @@ def _scatter_lanes(full, part, index):
 
 @functools.lru_cache(maxsize=None)
 def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int | None = None,
-                 sync_axis: str | None = None, compact_min: int = COMPACT_MIN):
+                 sync_axis: str | None = None, compact_min: int = COMPACT_MIN,
+                 compact_factor: int = COMPACT_FACTOR):
   """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
 
   `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.  The
@@ -210,6 +214,7 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
   compact_min: in the "lanes" layout, the smallest batch the walks still walking move to
   (COMPACT_FACTOR, compaction_sizes); a batch below COMPACT_FACTOR * compact_min is never
   compacted.  Under sync_axis the devices move together (on the largest device's count).
+  compact_factor: how much smaller each next batch is (compaction_sizes).
   """
   if unroll is None and robot.cfg.engine == "pallas":
     from jaxwalk.sim import kernel
@@ -305,7 +310,7 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
 
     full = _to_lanes(states)
     walks, index, i = (full, rp, ground), jnp.arange(params.shape[0]), jnp.int32(0)
-    sizes = compaction_sizes(params.shape[0], compact_min)
+    sizes = compaction_sizes(params.shape[0], compact_min, compact_factor)
     for smaller in sizes[1:]:
       # Walk at this size while more than `smaller` walks (on any device) are walking...
       walks, i = jax.lax.while_loop(lambda c: cond((c[0][0], c[1])) & (most_alive(c[0][0]) > smaller),
