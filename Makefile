@@ -50,7 +50,8 @@ demo: $(STAMP)
 	$(BIN)/jaxwalk demo --params $(PARAMS) --out $(OUT)
 
 # make sweep ROBOT=coman SPEEDS=0.5:0.9 [REPEATS=4 POPSIZE=100 GENERATIONS=200 SEED=0 DURATION=60]
-#   [DEVICES=n] [SWEEP_OUT=folder] [PATIENCE=30]  (default folder sweeps/ROBOT/vLOW-HIGH-rREPEATS)
+#   [DEVICES=n] [SWEEP_OUT=folder] [PATIENCE=30] [INIT=gh10|params.json SIGMA=0.2 TRIALS=1]
+#   (default folder sweeps/ROBOT/vLOW-HIGH-rREPEATS; the shipped sweeps' commands: sweeps/README.md)
 # make sweep RESUME=sweeps/coman/v0.5-0.9-r4 [GENERATIONS=n]   continues a stopped sweep
 sweep: $(STAMP)
 ifdef RESUME
@@ -59,7 +60,8 @@ else
 	$(BIN)/jaxwalk sweep --robot $(ROBOT) --speeds $(SPEEDS) --repeats $(REPEATS) --popsize $(POPSIZE) \
 	  --generations $(GENERATIONS) --seed $(SEED) --duration $(DURATION) \
 	  $(if $(DEVICES),--devices $(DEVICES)) $(if $(SWEEP_OUT),--out $(SWEEP_OUT)) \
-	  $(if $(PATIENCE),--patience $(PATIENCE))
+	  $(if $(PATIENCE),--patience $(PATIENCE)) $(if $(INIT),--init $(INIT)) \
+	  $(if $(SIGMA),--sigma $(SIGMA)) $(if $(TRIALS),--trials $(TRIALS))
 endif
 
 report: $(STAMP)

@@ -572,14 +572,18 @@ def results(robots: str = typer.Option("coman,nao,walkman,atlas", help="robots t
             only: bool = typer.Option(False, help="replay only --robots and keep the file's other "
                                                   "robots' sections as they are"),
             pushes: int = typer.Option(8, help="walks with a random initial push"),
+            sweeps: bool = typer.Option(False, help="replay nothing: write the finished speed "
+                                                    "sweeps' section anew and keep the rest"),
             out: Optional[pathlib.Path] = typer.Option(None, help="the file to write [docs/results.md]")):
   """Write docs/results.md: every robot's shipped natural gait replayed next to the thesis's
-  numbers (speed, CoT, strides, human-curve correlations, the evaluate table, the repeats)."""
+  numbers (speed, CoT, strides, human-curve correlations, the evaluate table, the repeats),
+  then the finished speed sweeps of sweeps/<robot>/ (read from their summaries)."""
   try:
     check_number("--pushes", pushes, 0, 1000, what="pushed walks")
-    names = [n.strip() for n in robots.split(",") if n.strip()]
-    if not names:
+    names = [] if sweeps else [n.strip() for n in robots.split(",") if n.strip()]
+    if not names and not sweeps:
       raise ConfigError("--robots: name at least one robot")
+    only = only or sweeps
     from jaxwalk.analysis import results as res
     for n in names:
       res.thesis_figures(n)          # an unknown robot or a bad [thesis] table fails here

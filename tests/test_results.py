@@ -56,8 +56,26 @@ def test_only_keeps_the_other_sections(tmp_path):
   kept = res.existing_sections(out)
   assert set(kept) == {"coman", "nao", "atlas"}
   assert kept["nao"] == "## nao\n\nold nao\n| a | b |\n"
-  # nothing to replay: every robot named is kept, in the file's robot order
+  # nothing to replay (`jaxwalk results --sweeps`): every robot's section and the file's first
+  # lines are kept, in the file's robot order, and the sweeps' section is written anew
   res.write([], device="test", only=True, out=out, echo=lambda *_: None)
   text = out.read_text()
-  assert "Written by `jaxwalk results` on test" in text
+  assert text.startswith("# Results\n\nheader\n\n## coman") and "on test" not in text
   assert text.index("old coman") < text.index("old nao") < text.index("old atlas")
+  assert text.count("## Speed sweeps") == 1 and text.index("old atlas") < text.index("## Speed sweeps")
+  # the sweeps' section ends the last robot's, and a second write replaces it
+  assert res.existing_sections(out)["atlas"] == "## atlas\n\nold atlas\n"
+  res.write([], device="test", only=True, out=out, echo=lambda *_: None)
+  assert out.read_text() == text
+
+
+def test_the_sweeps_section_cli_replays_nothing(tmp_path):
+  from typer.testing import CliRunner
+  from jaxwalk import cli
+  out = tmp_path / "results.md"
+  out.write_text("# Results\n\nWritten on a machine, a day.\n\n## nao\n\nold nao\n")
+  r = CliRunner().invoke(cli.app, ["results", "--sweeps", "--out", str(out)])
+  assert r.exit_code == 0, r.output
+  text = out.read_text()
+  assert text.startswith("# Results\n\nWritten on a machine, a day.\n\n## nao\n\nold nao\n\n## Speed sweeps")
+  assert "done" not in r.output          # no robot was replayed

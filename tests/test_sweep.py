@@ -95,6 +95,28 @@ def test_layout_best_files_and_pruned_checkpoints(finished, coman):
   assert not (folder / "checkpoints").exists() and not (folder / "checkpoints.pruning").exists()
 
 
+def test_results_md_reads_the_finished_sweep(finished, tmp_path):
+  """docs/results.md's sweeps section (analysis/results.py) from this sweep's summary.json:
+  one row per speed with its repeats reached, human-scale target V_R / sqrt(0.52), and the
+  robots without a finished sweep named."""
+  import shutil
+  from jaxwalk.analysis import results as res
+  folder, _ = finished
+  root = tmp_path / "sweeps"
+  shutil.copytree(folder, root / "coman" / "sw")
+  text = res.sweeps_section(["coman", "nao"], root)
+  runs = json.loads((folder / "best.json").read_text())["runs"]
+  rows = [l for l in text.splitlines() if l.startswith("| ") and not l.startswith("| target")]
+  assert [r.split(" | ")[0] for r in rows] == \
+      ["| natural", f"| 0.5 ({0.5 / math.sqrt(0.52):.2f})", f"| 0.7 ({0.7 / math.sqrt(0.52):.2f})"]
+  for row, target in zip(rows[1:], (0.5, 0.7)):
+    hit = sum(not r["metrics"]["fell"] and abs(r["metrics"]["average_speed"] - target) < 0.05
+              for r in runs if r["target_speed"] == target)
+    assert row.split(" | ")[1] == f"{hit} of 2"
+  assert "2 generations" in text and "No finished sweep yet of: nao " in text
+  assert text.count("](") == 3 and all(f"coman/sw/{p}.png" in text for p in ("speed", "cot", "stride"))
+
+
 def test_finished_sweep_resume_says_so(finished):
   folder, _ = finished
   before = (folder / "config.json").read_text()

@@ -9,6 +9,12 @@ the four repeats of its thesis-scale experiment where `jaxwalk repeats --out` ke
 docs/provenance/<robot>/natural-repeats.json, and the thesis's figures (robot.toml
 `[thesis]`, model.md §12).  Robots without a shipped gait are listed with what Geyer & Herr's
 values do.  Every number printed comes from a replay made on the machine it runs on.
+
+The last section, "Speed sweeps", is read from the finished sweeps in sweeps/<robot>/ (their
+summary.json, written by the sweep's own re-evaluation), not replayed: per target speed the
+repeats that reached it, the speed, strides and CoT over the repeats on the robot's and the
+human scale, and the sweep's Fig. 5.26 plots; issue 21's target is 3 of 4 repeats at every
+speed.
 """
 
 from __future__ import annotations
@@ -30,7 +36,10 @@ from jaxwalk.sim.robot import load_robot
 
 DOCS_DIR = ROBOTS_DIR.parent / "docs"
 DEFAULT_OUT = DOCS_DIR / "results.md"
+SWEEPS_DIR = ROBOTS_DIR.parent / "sweeps"
 ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
+SWEEPS_TITLE = "Speed sweeps"
+MIN_REACHED = 3        # of 4 repeats at every target speed (issue 21's target)
 
 
 def thesis_figures(name: str) -> dict:
@@ -195,10 +204,11 @@ def existing_sections(path: pathlib.Path) -> dict:
     return {}
   out, name, lines = {}, None, []
   for line in path.read_text().splitlines():
-    if line.startswith("## ") and line[3:].strip() in ALL_ROBOTS:
+    if line.startswith("## "):      # another section (a robot's, or the sweeps') ends this one
       if name:
         out[name] = "\n".join(lines).rstrip("\n") + "\n"
-      name, lines = line[3:].strip(), [line]
+      name = line[3:].strip() if line[3:].strip() in ALL_ROBOTS else None
+      lines = [line]
     elif name:
       lines.append(line)
   if name:
@@ -206,16 +216,92 @@ def existing_sections(path: pathlib.Path) -> dict:
   return out
 
 
+def _pm(stat: dict, digits: int = 2) -> str:
+  """'mean +- SD (n)' of an analysis.stat dict; '-' where there is no value."""
+  if stat.get("mean") is None:
+    return "-"
+  sd = "" if stat.get("sd") is None else f" +- {stat['sd']:.{digits}f}"
+  return f"{stat['mean']:.{digits}f}{sd}"
+
+
+def sweep_table(summary: dict) -> list[str]:
+  """The markdown table of one finished sweep's summary.json (search/sweep.py summarize)."""
+  lines = ["| target [m/s] (human scale) | reached | fell | speed [m/s] | speed, human scale [m/s] "
+           "| stride length, human scale [m] | stride period, human scale [s] | CoT [J/(m kg)] |",
+           "|---|:---:|:---:|---:|---:|---:|---:|---:|"]
+  for row in summary["speeds"]:
+    hs, target = row["human_scale"], row["target_speed"]
+    label = "natural" if target is None else f"{target:g} ({hs['target_speed']:.2f})"
+    reached = "-" if row["reached"] is None else f"{row['reached']} of {row['repeats']}"
+    lines.append(f"| {label} | {reached} | {row['fell']} of {row['repeats']} | {_pm(row['speed'])} "
+                 f"| {_pm(hs['speed'])} | {_pm(hs['stride_length'])} | {_pm(hs['stride_period'])} "
+                 f"| {_pm(row['cost_of_transport'], 1)} |")
+  return lines
+
+
+def finished_sweeps(name: str, root: pathlib.Path = SWEEPS_DIR) -> list[pathlib.Path]:
+  """The finished sweeps of robot `name`: sweeps/<name>/<sweep>/ with a summary.json."""
+  folder = pathlib.Path(root) / name
+  if not folder.is_dir():
+    return []
+  return sorted(d for d in folder.iterdir() if (d / "summary.json").is_file())
+
+
+def sweeps_section(names=ALL_ROBOTS, root: pathlib.Path = SWEEPS_DIR) -> str:
+  """'## Speed sweeps': every finished sweep of `names` (thesis section 5.4, Fig. 5.26), or
+  the robots that have none yet."""
+  root = pathlib.Path(root)
+  parts = [f"## {SWEEPS_TITLE}", "",
+           "Read from each finished sweep's summary.json (its instances re-evaluated at the sweep's "
+           "end; an instance reached its target when its nominal walk did not fall and its speed is "
+           "within the robot's v_margin of it).  The thesis's sweeps: CoMan 0.5-0.9 m/s, WALK-MAN and "
+           "Atlas 0.6-1.1 m/s, four runs per speed; NAO followed no target speed (docs/model.md "
+           f"section 12.5).  Target (issue 21): every speed reached in at least {MIN_REACHED} of 4 "
+           "repeats.", ""]
+  missing = []
+  for name in names:
+    found = finished_sweeps(name, root)
+    if not found:
+      missing.append(name)
+    for folder in found:
+      summary = json.loads((folder / "summary.json").read_text())
+      rows = [r for r in summary["speeds"] if r["target_speed"] is not None]
+      ok = sum(r["reached"] >= min(MIN_REACHED, r["repeats"]) for r in rows)
+      try:      # as the repository names it, and linked from docs/
+        shown = folder.resolve().relative_to(DOCS_DIR.resolve().parent)
+        base = pathlib.Path("..") / shown
+      except ValueError:
+        shown = base = folder.resolve()
+      parts += [f"### {name}: `{shown}`", "",
+                f"{summary['popsize']} particles, {summary['generations']} generations, "
+                f"{summary['duration']:g} s walks; {ok} of {len(rows)} target speeds reached in at "
+                f"least {MIN_REACHED} of their repeats.", ""]
+      parts += sweep_table(summary) + [""]
+      for plot in ("speed.png", "cot.png", "stride.png"):
+        if (folder / plot).is_file():
+          parts.append(f"![{name} {plot[:-4]}]({(base / plot).as_posix()})")
+      parts.append("")
+  if missing:
+    parts += [f"No finished sweep yet of: {', '.join(missing)} (the unfinished ones are runs in "
+              "`pending/`, whose README.md says how far each has got).", ""]
+  return "\n".join(parts).rstrip("\n") + "\n"
+
+
 def write(names, *, device: str, pushes: int = 8, only: bool = False,
           out: pathlib.Path = DEFAULT_OUT, echo=print) -> pathlib.Path:
   """Replay `names` and write `out`; only=True keeps the other robots' sections of an
-  existing file as they are (one robot's gait shipped, the others unchanged)."""
+  existing file as they are (one robot's gait shipped, the others unchanged), and with no
+  names the file's first lines too (which say where and when its replays ran): then only the
+  sweeps' section is written anew."""
   out = pathlib.Path(out)
   parts = ["# Results: the shipped gaits next to the thesis", "",
            f"Written by `jaxwalk results` on {device}, {datetime.date.today().isoformat()}.  Every "
            "figure is a replay of the shipped parameter file on flat ground (60 s) or a condition "
            "of `jaxwalk evaluate`.", ""]
   kept = existing_sections(out) if only else {}
+  if only and not names and out.is_file():
+    text = out.read_text()
+    parts = [text[:text.find("\n## ")].rstrip("\n"), ""] if "\n## " in text else parts
   order = list(ALL_ROBOTS) + [n for n in names if n not in ALL_ROBOTS]
   for name in (order if only else names):
     if only and name not in names:
@@ -224,6 +310,7 @@ def write(names, *, device: str, pushes: int = 8, only: bool = False,
       continue
     parts.append(robot_section(name, pushes))
     echo(f"{name} done")
+  parts.append(sweeps_section())
   out.parent.mkdir(parents=True, exist_ok=True)
   out.write_text("\n".join(parts) + "\n")
   return out
