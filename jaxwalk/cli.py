@@ -491,7 +491,10 @@ def report(source: str = typer.Argument(..., help="params JSON, 'mid'/'gh10', or
     _fail(str(e))
   from jaxwalk.analysis import report as rep
   if others:
-    page = rep.write_comparison([(source, r, x), *others], out, duration=duration)
+    summaries = [pathlib.Path(c) / "summary.json" for c in compare or []]
+    sweeps = [(f"{p.parent.name} ({d['robot']})", d) for p in summaries if p.is_file()
+              for d in [json.loads(p.read_text())]]
+    page = rep.write_comparison([(source, r, x), *others], out, duration=duration, sweeps=sweeps)
   else:
     page = rep.write_report(r, x, out, duration=duration, title=f"{r.name}: {source}", video=video)
     for line in rep.summary_lines(json.loads((page.parent / "report.json").read_text())):

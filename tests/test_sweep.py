@@ -151,6 +151,23 @@ def test_report_compare_takes_a_sweep(finished, tmp_path):
   assert res.exit_code == 0, res.output
   entries = json.loads((tmp_path / "r" / "comparison.json").read_text())
   assert [e["title"] for e in entries] == ["mid"] + [label for label, _, _ in rows]
+  # the sweep itself on the human scale (Fig. 5.26b/d/f), drawn from its summary
+  assert (tmp_path / "r" / "sweeps_human_scale.png").stat().st_size > 0
+  assert "sweeps_human_scale.png" in (tmp_path / "r" / "index.html").read_text()
+
+
+def test_human_series_by_hand(finished):
+  """Human scale (model.md §12): V_H = V_R / sqrt(l), L_H = L_R / l, T_H = T_R / sqrt(l), l = 0.52."""
+  folder, _ = finished
+  data = json.loads((folder / "summary.json").read_text())
+  t, mean, sd = S.human_series(data, "speed")
+  assert t == pytest.approx([0.5 / math.sqrt(0.52), 0.7 / math.sqrt(0.52)])
+  rows = data["speeds"][1:]
+  assert mean == pytest.approx([r["speed"]["mean"] / math.sqrt(0.52) for r in rows])
+  for key, f in (("stride_length", 1 / 0.52), ("stride_period", 1 / math.sqrt(0.52))):
+    _, mean, _ = S.human_series(data, key)
+    want = [np.nan if r[key]["mean"] is None else r[key]["mean"] * f for r in rows]
+    np.testing.assert_allclose(mean, want, rtol=1e-9)
 
 
 def test_stopped_sweep_resumes_to_the_same_result(finished, tmp_path):

@@ -652,12 +652,22 @@ def figure_compare_metabolic(rows, path: pathlib.Path) -> str:
   return _save(fig, path)
 
 
-def _write_comparison_page(rows, out_dir: pathlib.Path, human: dict) -> pathlib.Path:
+def _write_comparison_page(rows, out_dir: pathlib.Path, human: dict,
+                           sweeps: list | None = None) -> pathlib.Path:
+  """sweeps: (label, summary.json data) of the finished sweeps among the entries, drawn
+  together on the human scale (thesis Fig. 5.26b/d/f)."""
   out_dir = pathlib.Path(out_dir)
   out_dir.mkdir(parents=True, exist_ok=True)
   figs = {kind: figure_compare(rows, human, kind, out_dir / f"compare_{kind}s.png")
           for kind in ("angle", "torque", "power")}
   figs["metabolic"] = figure_compare_metabolic(rows, out_dir / "compare_metabolic.png")
+  sweep_fig = ""
+  if sweeps:
+    from jaxwalk.search.sweep import plot_compare
+    name = plot_compare(sweeps, out_dir / "sweeps_human_scale.png").name
+    sweep_fig = _img(name, "The sweeps on the human scale (thesis Fig. 5.26b/d/f): achieved speed, "
+                           "stride length and period against the target speed, mean &plusmn; SD over "
+                           "each speed's repeats, from each sweep's summary.json.")
   table, entries = [], []
   for label, robot, run in rows:
     d = report_data(robot, run["params"], run["metrics"], run["analysis"],
@@ -685,6 +695,7 @@ def _write_comparison_page(rows, out_dir: pathlib.Path, human: dict) -> pathlib.
           + _img(figs["power"], "Joint powers on the human scale.")
           + _img(figs["metabolic"], "Metabolic rate per kg and per kg and m of leg length (the "
                  "robots' stand-in for height).")
+          + sweep_fig
           + "<p>Numbers: <a href='comparison.json'>comparison.json</a>.</p>")
   (out_dir / "comparison.json").write_text(json.dumps(entries, indent=1, allow_nan=False) + "\n")
   path = out_dir / "index.html"
@@ -693,10 +704,11 @@ def _write_comparison_page(rows, out_dir: pathlib.Path, human: dict) -> pathlib.
 
 
 def write_comparison(entries: list, out_dir, *, duration=60.0, skip: int = 2,
-                     n_cycles: int = 10) -> pathlib.Path:
+                     n_cycles: int = 10, sweeps: list | None = None) -> pathlib.Path:
   """Simulate each (label, Robot, params) entry and write out_dir/index.html comparing them
-  with each other and with human gait on the human scale.  Returns the index.html path."""
+  with each other and with human gait on the human scale (and the finished sweeps `sweeps`,
+  see _write_comparison_page).  Returns the index.html path."""
   rows = [(label, robot, simulate_and_analyze(robot, np.asarray(p, np.float64), duration=duration,
                                               skip=skip, n_cycles=n_cycles))
           for label, robot, p in entries]
-  return _write_comparison_page(rows, out_dir, A.load_human())
+  return _write_comparison_page(rows, out_dir, A.load_human(), sweeps)

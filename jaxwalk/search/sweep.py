@@ -383,6 +383,44 @@ def _save(fig, path: pathlib.Path) -> pathlib.Path:
   return path
 
 
+def human_series(data: dict, key: str) -> tuple[list, list, list]:
+  """(human-scale target speeds, means, SDs over the repeats) of one summary's `key`
+  ("speed", "stride_length" or "stride_period"), the target-speed rows only (thesis Table 5.2
+  scaling, as summarize wrote it)."""
+  rows = [r for r in data["speeds"] if r["target_speed"] is not None]
+  hs = [r["human_scale"] for r in rows]
+  mean = [np.nan if h[key]["mean"] is None else h[key]["mean"] for h in hs]
+  sd = [0.0 if h[key]["sd"] is None else h[key]["sd"] for h in hs]
+  return [h["target_speed"] for h in hs], mean, sd
+
+
+def plot_compare(sweeps: list[tuple[str, dict]], path: str | pathlib.Path) -> pathlib.Path:
+  """Several robots' sweeps on the human scale, side by side (thesis Fig. 5.26b/d/f):
+  achieved speed, stride length and stride period against the target speed, mean +- SD over
+  each speed's repeats; sweeps: (label, summary.json data)."""
+  plt = _plt()
+  fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+  hum = A.HUMAN_GAIT
+  lo, hi = math.inf, -math.inf
+  for label, data in sweeps:
+    for ax, key in zip(axes, ("speed", "stride_length", "stride_period")):
+      t, mean, sd = human_series(data, key)
+      if t:
+        ax.errorbar(t, mean, yerr=sd, fmt="s-", ms=4, capsize=3, label=label)
+        lo, hi = min(lo, min(t)), max(hi, max(t))
+  if lo < hi:
+    axes[0].plot([lo, hi], [lo, hi], "k--", lw=0.8, label="target")
+  for ax, key in ((axes[1], "stride_length"), (axes[2], "stride_period")):
+    ax.errorbar([hum["speed"]], [hum[key]["mean"]], yerr=[hum[key]["sd"]], fmt="D", color="0.4",
+                capsize=3, label="human (Bovi 2011), natural speed")
+  for ax, ylabel in zip(axes, ("achieved speed [m/s]", "stride length [m]", "stride period [s]")):
+    ax.set_xlabel("target speed, human scale [m/s]")
+    ax.set_ylabel(f"{ylabel}, human scale")
+    _legend(ax)
+  fig.suptitle("Speed sweeps on the human scale (thesis Fig. 5.26b/d/f)")
+  return _save(fig, pathlib.Path(path))
+
+
 # --- reading a sweep back -------------------------------------------------------------------
 
 def is_sweep(folder: str | pathlib.Path) -> bool:
