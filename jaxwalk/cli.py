@@ -570,8 +570,11 @@ def repeats(run_dir: pathlib.Path = typer.Argument(..., help="a run folder of se
     typer.echo(f"wrote {out}")
 
 
+ROBOTS_DEFAULT = "coman,nao,walkman,atlas"
+
+
 @app.command()
-def results(robots: str = typer.Option("coman,nao,walkman,atlas", help="robots to replay, comma-separated"),
+def results(robots: str = typer.Option(ROBOTS_DEFAULT, help="robots to replay, comma-separated"),
             only: bool = typer.Option(False, help="replay only --robots and keep the file's other "
                                                   "robots' sections as they are"),
             pushes: int = typer.Option(8, help="walks with a random initial push"),
@@ -586,6 +589,9 @@ def results(robots: str = typer.Option("coman,nao,walkman,atlas", help="robots t
     names = [] if sweeps else [n.strip() for n in robots.split(",") if n.strip()]
     if not names and not sweeps:
       raise ConfigError("--robots: name at least one robot")
+    if sweeps and robots != ROBOTS_DEFAULT:
+      raise ConfigError("--sweeps replays no robot: leave out --robots (it lists every robot's "
+                        "finished sweeps)")
     only = only or sweeps
     from jaxwalk.analysis import results as res
     for n in names:

@@ -79,3 +79,8 @@ def test_the_sweeps_section_cli_replays_nothing(tmp_path):
   text = out.read_text()
   assert text.startswith("# Results\n\nWritten on a machine, a day.\n\n## nao\n\nold nao\n\n## Speed sweeps")
   assert "done" not in r.output          # no robot was replayed
+  r = CliRunner().invoke(cli.app, ["results", "--sweeps", "--robots", "nao", "--out", str(out)])
+  assert r.exit_code == 2 and "--sweeps replays no robot" in r.output, r.output
+  fresh = tmp_path / "new.md"            # no file yet: no header that claims replays
+  assert CliRunner().invoke(cli.app, ["results", "--sweeps", "--out", str(fresh)]).exit_code == 0
+  assert "No gait replayed yet" in fresh.read_text() and "Written by" not in fresh.read_text()

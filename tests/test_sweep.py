@@ -104,7 +104,7 @@ def test_results_md_reads_the_finished_sweep(finished, tmp_path):
   folder, _ = finished
   root = tmp_path / "sweeps"
   shutil.copytree(folder, root / "coman" / "sw")
-  text = res.sweeps_section(["coman", "nao"], root)
+  text = res.sweeps_section(["coman", "nao"], root, links_from=tmp_path / "docs")
   runs = json.loads((folder / "best.json").read_text())["runs"]
   rows = [l for l in text.splitlines() if l.startswith("| ") and not l.startswith("| target")]
   assert [r.split(" | ")[0] for r in rows] == \
@@ -114,7 +114,12 @@ def test_results_md_reads_the_finished_sweep(finished, tmp_path):
               for r in runs if r["target_speed"] == target)
     assert row.split(" | ")[1] == f"{hit} of 2"
   assert "2 generations" in text and "No finished sweep yet of: nao " in text
-  assert text.count("](") == 3 and all(f"coman/sw/{p}.png" in text for p in ("speed", "cot", "stride"))
+  assert "target speeds reached in at least 2 of their repeats" in text     # 2 repeats here
+  # plots linked from the markdown's own folder
+  links = [l[l.index("](") + 2:-1] for l in text.splitlines() if l.startswith("![")]
+  assert links == [f"../sweeps/coman/sw/{p}.png" for p in ("speed", "cot", "stride")]
+  text = res.sweeps_section(["coman"], root, links_from=root / "coman" / "sw")
+  assert [l[l.index("](") + 2:-1] for l in text.splitlines() if l.startswith("![")][0] == "speed.png"
 
 
 def test_finished_sweep_resume_says_so(finished):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import os
 import pathlib
 import tempfile
 
@@ -199,7 +200,9 @@ def repeats_section(name: str) -> list[str]:
 
 
 def existing_sections(path: pathlib.Path) -> dict:
-  """{robot: its '## robot' section, up to the next one} of an existing results.md."""
+  """{robot: its '## robot' section, up to the next '## ' heading} of an existing results.md,
+  for the four robots of ALL_ROBOTS (a section of a robot given by path, or the sweeps', is
+  not kept: it is written anew or dropped)."""
   if not path.is_file():
     return {}
   out, name, lines = {}, None, []
@@ -247,9 +250,11 @@ def finished_sweeps(name: str, root: pathlib.Path = SWEEPS_DIR) -> list[pathlib.
   return sorted(d for d in folder.iterdir() if (d / "summary.json").is_file())
 
 
-def sweeps_section(names=ALL_ROBOTS, root: pathlib.Path = SWEEPS_DIR) -> str:
+def sweeps_section(names=ALL_ROBOTS, root: pathlib.Path = SWEEPS_DIR,
+                   links_from: pathlib.Path = DOCS_DIR) -> str:
   """'## Speed sweeps': every finished sweep of `names` (thesis section 5.4, Fig. 5.26), or
-  the robots that have none yet."""
+  the robots that have none yet; its plots linked relative to the folder `links_from` (the
+  one the markdown file is in)."""
   root = pathlib.Path(root)
   parts = [f"## {SWEEPS_TITLE}", "",
            "Read from each finished sweep's summary.json (its instances re-evaluated at the sweep's "
@@ -259,6 +264,7 @@ def sweeps_section(names=ALL_ROBOTS, root: pathlib.Path = SWEEPS_DIR) -> str:
            f"section 12.5).  Target (issue 21): every speed reached in at least {MIN_REACHED} of 4 "
            "repeats.", ""]
   missing = []
+  repo = DOCS_DIR.parent.absolute()
   for name in names:
     found = finished_sweeps(name, root)
     if not found:
@@ -266,20 +272,22 @@ def sweeps_section(names=ALL_ROBOTS, root: pathlib.Path = SWEEPS_DIR) -> str:
     for folder in found:
       summary = json.loads((folder / "summary.json").read_text())
       rows = [r for r in summary["speeds"] if r["target_speed"] is not None]
-      ok = sum(r["reached"] >= min(MIN_REACHED, r["repeats"]) for r in rows)
-      try:      # as the repository names it, and linked from docs/
-        shown = folder.resolve().relative_to(DOCS_DIR.resolve().parent)
-        base = pathlib.Path("..") / shown
-      except ValueError:
-        shown = base = folder.resolve()
+      folder = folder.absolute()
+      shown = folder.relative_to(repo) if folder.is_relative_to(repo) else folder
+      if rows:
+        need = min(MIN_REACHED, min(r["repeats"] for r in rows))
+        ok = sum(r["reached"] >= need for r in rows)
+        verdict = f"{ok} of {len(rows)} target speeds reached in at least {need} of their repeats."
+      else:
+        verdict = "natural speed only, no target speed."
       parts += [f"### {name}: `{shown}`", "",
                 f"{summary['popsize']} particles, {summary['generations']} generations, "
-                f"{summary['duration']:g} s walks; {ok} of {len(rows)} target speeds reached in at "
-                f"least {MIN_REACHED} of their repeats.", ""]
+                f"{summary['duration']:g} s walks; {verdict}", ""]
       parts += sweep_table(summary) + [""]
       for plot in ("speed.png", "cot.png", "stride.png"):
         if (folder / plot).is_file():
-          parts.append(f"![{name} {plot[:-4]}]({(base / plot).as_posix()})")
+          link = pathlib.Path(os.path.relpath(folder / plot, pathlib.Path(links_from).absolute()))
+          parts.append(f"![{name} {plot[:-4]}]({link.as_posix()})")
       parts.append("")
   if missing:
     parts += [f"No finished sweep yet of: {', '.join(missing)} (the unfinished ones are runs in "
@@ -299,9 +307,11 @@ def write(names, *, device: str, pushes: int = 8, only: bool = False,
            "figure is a replay of the shipped parameter file on flat ground (60 s) or a condition "
            "of `jaxwalk evaluate`.", ""]
   kept = existing_sections(out) if only else {}
-  if only and not names and out.is_file():
-    text = out.read_text()
-    parts = [text[:text.find("\n## ")].rstrip("\n"), ""] if "\n## " in text else parts
+  if only and not names:
+    text = out.read_text() if out.is_file() else ""
+    parts = ([text[:text.find("\n## ")].rstrip("\n"), ""] if "\n## " in text else
+             ["# Results: the shipped gaits next to the thesis", "",
+              "No gait replayed yet (`jaxwalk results` replays them); the speed sweeps only.", ""])
   order = list(ALL_ROBOTS) + [n for n in names if n not in ALL_ROBOTS]
   for name in (order if only else names):
     if only and name not in names:
@@ -310,7 +320,7 @@ def write(names, *, device: str, pushes: int = 8, only: bool = False,
       continue
     parts.append(robot_section(name, pushes))
     echo(f"{name} done")
-  parts.append(sweeps_section())
+  parts.append(sweeps_section(links_from=out.parent))
   out.parent.mkdir(parents=True, exist_ok=True)
   out.write_text("\n".join(parts) + "\n")
   return out

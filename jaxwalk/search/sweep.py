@@ -408,7 +408,8 @@ def plot_compare(sweeps: list[tuple[str, dict]], path: str | pathlib.Path) -> pa
       if t:
         ax.errorbar(t, mean, yerr=sd, fmt="s-", ms=4, capsize=3, label=label)
         lo, hi = min(lo, min(t)), max(hi, max(t))
-  if lo < hi:
+  if lo <= hi:
+    lo, hi = lo - 0.05, hi + 0.05      # a sweep of one speed still shows its target
     axes[0].plot([lo, hi], [lo, hi], "k--", lw=0.8, label="target")
   for ax, key in ((axes[1], "stride_length"), (axes[2], "stride_period")):
     ax.errorbar([hum["speed"]], [hum[key]["mean"]], yerr=[hum[key]["sd"]], fmt="D", color="0.4",

@@ -212,8 +212,7 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
   generation's uneven falls reached on two host devices.
 
   compact_min: in the "lanes" layout, the smallest batch the walks still walking move to
-  (COMPACT_FACTOR, compaction_sizes); a batch below COMPACT_FACTOR * compact_min is never
-  compacted.  Under sync_axis the devices move together (on the largest device's count).
+  (compaction_sizes); a batch below compact_factor * compact_min is never compacted.  Under sync_axis the devices move together (on the largest device's count).
   compact_factor: how much smaller each next batch is (compaction_sizes).
   """
   if unroll is None and robot.cfg.engine == "pallas":
