@@ -39,6 +39,7 @@ DOCS_DIR = ROBOTS_DIR.parent / "docs"
 DEFAULT_OUT = DOCS_DIR / "results.md"
 SWEEPS_DIR = ROBOTS_DIR.parent / "sweeps"
 ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
+TITLE = "# Results: the shipped gaits next to the thesis"
 SWEEPS_TITLE = "Speed sweeps"
 MIN_REACHED = 3        # of 4 repeats at every target speed (issue 21's target)
 
@@ -302,7 +303,7 @@ def write(names, *, device: str, pushes: int = 8, only: bool = False,
   names the file's first lines too (which say where and when its replays ran): then only the
   sweeps' section is written anew."""
   out = pathlib.Path(out)
-  parts = ["# Results: the shipped gaits next to the thesis", "",
+  parts = [TITLE, "",
            f"Written by `jaxwalk results` on {device}, {datetime.date.today().isoformat()}.  Every "
            "figure is a replay of the shipped parameter file on flat ground (60 s) or a condition "
            "of `jaxwalk evaluate`.", ""]
@@ -310,7 +311,7 @@ def write(names, *, device: str, pushes: int = 8, only: bool = False,
   if only and not names:
     text = out.read_text() if out.is_file() else ""
     parts = ([text[:text.find("\n## ")].rstrip("\n"), ""] if "\n## " in text else
-             ["# Results: the shipped gaits next to the thesis", "",
+             [TITLE, "",
               "No gait replayed yet (`jaxwalk results` replays them); the speed sweeps only.", ""])
   order = list(ALL_ROBOTS) + [n for n in names if n not in ALL_ROBOTS]
   for name in (order if only else names):
