@@ -654,6 +654,25 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
 
 
 @app.command()
+def progress(run_dirs: list[pathlib.Path] = typer.Argument(..., help="run or sweep folders"),
+             markdown: bool = typer.Option(False, "--markdown", help="the instance tables in Markdown")):
+  """Where runs stand: generation, newest checkpoint, pace and what is left; per instance its
+  target, status, best so far and stage, and the share of walks that fell.
+
+  Reads only the folders' config, log and checkpoint names (no JAX), so it is cheap beside a
+  running search.
+  """
+  from jaxwalk.search import progress as P
+  for k, run_dir in enumerate(run_dirs):
+    try:
+      p = P.read_progress(run_dir)
+    except ConfigError as e:
+      _fail(str(e))
+    typer.echo(("\n" if k else "") + P.headline(p))
+    typer.echo(P.format_table(P.instance_rows(p), markdown))
+
+
+@app.command()
 def ship(run_dir: pathlib.Path = typer.Argument(..., help="a finished run folder (with best.json)"),
          out: pathlib.Path = typer.Option(..., help="the params file to write, e.g. robots/ROBOT/params/natural.json"),
          run: int = typer.Option(0, help="which run (instance) of the folder, in config order"),
