@@ -657,19 +657,24 @@ def best(run_dir: pathlib.Path = typer.Argument(..., help="a run or sweep folder
 def progress(run_dirs: list[pathlib.Path] = typer.Argument(..., help="run or sweep folders"),
              markdown: bool = typer.Option(False, "--markdown", help="the instance tables in Markdown")):
   """Where runs stand: generation, newest checkpoint, pace and what is left; per instance its
-  target, status, best so far and stage, and the share of walks that fell.
+  target, status, best so far and stage, and the share of particles whose first walk fell.
 
-  Reads only the folders' config, log and checkpoint names (no JAX), so it is cheap beside a
-  running search.
+  Reads only the folders' config, log and checkpoint names (no replay, no compile), so it is
+  cheap beside a running search.  A folder that is not a run is named and skipped (exit 2).
   """
   from jaxwalk.search import progress as P
+  bad = 0
   for k, run_dir in enumerate(run_dirs):
     try:
       p = P.read_progress(run_dir)
     except ConfigError as e:
-      _fail(str(e))
+      typer.echo(f"error: {e}", err=True)
+      bad += 1
+      continue
     typer.echo(("\n" if k else "") + P.headline(p))
     typer.echo(P.format_table(P.instance_rows(p), markdown))
+  if bad:
+    raise typer.Exit(code=2)
 
 
 @app.command()

@@ -58,10 +58,16 @@ def test_every_job_line_parses(path):
       assert len(speeds) >= 2 and speeds == sorted(speeds), name
 
 
+def _call(env):
+  env = {**os.environ, "JOBS": "pending/jobs.txt", "ONLY": "", "SKIP": "", **env}
+  return subprocess.run(["bash", "tools/gpu_call.sh", "0", "list"], cwd=ROOT,
+                        capture_output=True, text=True, env=env)
+
+
 def _listed(env):
-  out = subprocess.run(["bash", "tools/gpu_call.sh", "0", "list"], cwd=ROOT, check=True,
-                       capture_output=True, text=True, env={**os.environ, **env}).stdout
-  return [line.split() for line in out.splitlines()]
+  done = _call(env)
+  assert done.returncode == 0, done.stdout + done.stderr
+  return [line.split() for line in done.stdout.splitlines()]
 
 
 def test_the_call_selects_jobs_by_name():
@@ -72,5 +78,12 @@ def test_the_call_selects_jobs_by_name():
   assert [n for _, n in listed] == sweeps[1:]
   for verb, name in listed:
     assert verb == ("resume" if (ROOT / "pending" / name / "config.json").exists() else "start")
-  assert [n for _, n in _listed({"ONLY": "", "SKIP": ""})] == names
-  assert _listed({"ONLY": "no-such-job"}) == []
+  assert [n for _, n in _listed({})] == names
+  assert [n for _, n in _listed({"ONLY": f"{sweeps[1]}, {sweeps[2]}"})] == sweeps[1:3]
+
+
+def test_an_empty_pick_or_a_missing_job_file_stops_the_call():
+  # An empty pick would leave a call waiting on its packer until the limit.
+  for env, says in (({"ONLY": "no-such-job"}, "no job of"), ({"JOBS": "pending/none.txt"}, "no job file")):
+    done = _call(env)
+    assert done.returncode == 2 and says in done.stdout

@@ -1,5 +1,5 @@
 """jaxwalk progress: a run folder's state from its config, log and checkpoint names, checked
-against a folder written here by hand (no search runs)."""
+against folders written here by hand (no search runs)."""
 
 import json
 
@@ -18,25 +18,35 @@ def _row(gen, run, wall, **kw):
   return {**row, **kw}
 
 
-def _folder(tmp_path, rows, generations=10):
+def _folder(path, rows, generations=10, checkpoint=3):
+  path.mkdir(parents=True, exist_ok=True)
   cfg = {"config": {"robot": "coman", "generations": generations,
                     "runs": [{"target_speed": 0.5, "seed": 1}, {"target_speed": 0.6, "seed": 2}]}}
-  (tmp_path / "config.json").write_text(json.dumps(cfg))
-  (tmp_path / "log.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
-  (tmp_path / "checkpoints" / "3").mkdir(parents=True)
-  return tmp_path
+  (path / "config.json").write_text(json.dumps(cfg))
+  (path / "log.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+  (path / "checkpoints" / str(checkpoint)).mkdir(parents=True)
+  return path
 
 
-def test_pace_is_the_median_of_recent_generations_and_a_resumed_generation_counts_once(tmp_path):
-  rows = [_row(g, r, w) for g, w in ((1, 100.0), (2, 200.0), (3, 900.0)) for r in (0, 1)]
-  rows += [_row(3, r, 300.0) for r in (0, 1)]          # generation 3 again after a resume
-  p = P.read_progress(_folder(tmp_path, rows))
+def _three(walls=(100.0, 200.0, 400.0)):
+  return [_row(g, r, w) for g, w in enumerate(walls, 1) for r in (0, 1)]
+
+
+def test_pace_is_the_median_of_recent_generations(tmp_path):
+  p = P.read_progress(_folder(tmp_path, _three()))
   assert (p["logged"], p["checkpoint"], p["left"]) == (3, 3, 7)
-  assert p["wall_time"] == pytest.approx(600.0)        # 100 + 200 + 300, not the lost 900
+  assert p["wall_time"] == pytest.approx(700.0)
   assert p["pace"] == pytest.approx(200.0) and p["eta"] == pytest.approx(1400.0)
   assert P.instance_rows(p) == [["0", "0.50", "running", "103.0", "2", "2", "25%"],
                                 ["1", "0.60", "running", "104.0", "2", "2", "25%"]]
   assert "generation 3 of 10, checkpoint 3" in P.headline(p) and "7 left" in P.headline(p)
+
+
+def test_a_line_cut_short_ends_the_log(tmp_path):
+  folder = _folder(tmp_path, _three())
+  (folder / "log.jsonl").write_text((folder / "log.jsonl").read_text() + '{"generation": 4, "ru')
+  p = P.read_progress(folder)
+  assert p["logged"] == 3 and p["cut_at_line"] == 7 and "cut short at line 7" in P.headline(p)
 
 
 def test_every_instance_stopped_leaves_nothing(tmp_path):
@@ -46,18 +56,28 @@ def test_every_instance_stopped_leaves_nothing(tmp_path):
   assert "left" not in P.headline(p)
 
 
+def test_finished_unless_resumed_past_its_end(tmp_path):
+  folder = _folder(tmp_path, _three(), generations=3)
+  (folder / "best.json").write_text(json.dumps({"runs": [{"generations": 3}, {"generations": 3}]}))
+  p = P.read_progress(folder)
+  assert p["finished"] == 3 and p["left"] == 0 and P.instance_rows(p)[1][2] == "finished"
+  more = _folder(tmp_path / "more", _three() + [_row(4, r, 100.0) for r in (0, 1)],
+                 generations=20, checkpoint=4)
+  (more / "best.json").write_text((folder / "best.json").read_text())
+  p = P.read_progress(more)                    # --resume --generations 20 after the end at 3
+  assert p["finished"] is None and p["left"] == 16 and P.instance_rows(p)[0][2] == "running"
+
+
 def test_markdown_table_has_a_row_per_instance(tmp_path):
   p = P.read_progress(_folder(tmp_path, [_row(1, r, 10.0) for r in (0, 1)]))
   lines = P.format_table(P.instance_rows(p), markdown=True).splitlines()
   assert len(lines) == 4 and lines[2] == "| 0 | 0.50 | running | 101.0 | 2 | 0 | 25% |"
 
 
-def test_bad_folders_are_named(tmp_path):
+def test_bad_folders_are_named_and_the_others_still_printed(tmp_path):
   with pytest.raises(ConfigError, match="not a run folder"):
     P.read_progress(tmp_path)
-  folder = _folder(tmp_path, [_row(1, 0, 10.0)])
-  (folder / "log.jsonl").write_text((folder / "log.jsonl").read_text() + "{oops\n")
-  with pytest.raises(ConfigError, match="log.jsonl:2"):
-    P.read_progress(folder)
-  result = CliRunner().invoke(cli.app, ["progress", str(tmp_path / "nowhere")])
-  assert result.exit_code != 0 and "not a run folder" in result.output
+  good = _folder(tmp_path / "good", _three())
+  result = CliRunner().invoke(cli.app, ["progress", str(tmp_path / "nowhere"), str(good)])
+  assert result.exit_code == 2
+  assert "not a run folder" in result.output and "generation 3 of 10" in result.output

@@ -19,8 +19,9 @@
 #           ONLY=PAT,PAT keeps the jobs whose name matches one of the shell patterns, SKIP=PAT,PAT
 #           leaves those out (e.g. ONLY='*-sweep'; SKIP=NAME for a run another machine writes);
 #           JOBS=FILE takes the jobs from another file of the same form
-#   list    print the jobs the jobs stage would run (resume or start), nothing installed or run:
-#           `ONLY='*-sweep' bash tools/gpu_call.sh 0 list` checks a call's selection here first
+#   list    (alone) print the jobs the jobs stage would run (resume or start), nothing installed
+#           or run: `ONLY='*-sweep' bash tools/gpu_call.sh 0 list` checks a call's pick here first;
+#           an empty pick or a missing job file is an error (exit 2), for list and jobs alike
 #
 # What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt, kernel.jsonl, kernel.md,
 # jobs.txt (every job's output), pending.tgz (every job's folder, packed every 30 s and at the
@@ -36,23 +37,30 @@ secs=${1:?seconds}; stages=${2:-bench,kernel,jobs}
 # ('#' starts a comment); selected() applies ONLY and SKIP to a job's name.
 selected() {
   local p pats
-  IFS=, read -ra pats <<< "${SKIP:-}"
+  IFS=', ' read -ra pats <<< "${SKIP:-}"          # commas or spaces between patterns
   for p in "${pats[@]}"; do [[ $1 == $p ]] && return 1; done
   [ -z "${ONLY:-}" ] && return 0
-  IFS=, read -ra pats <<< "$ONLY"
+  IFS=', ' read -ra pats <<< "$ONLY"
   for p in "${pats[@]}"; do [[ $1 == $p ]] && return 0; done
   return 1
 }
+jobfile=${JOBS:-pending/jobs.txt}
 jobs_selected() {   # prints `NAME KIND ARGS` for every selected job
   local name kind args
   while read -r name kind args; do
     case "$name" in ''|\#*) continue ;; esac
     selected "$name" && echo "$name $kind $args"
-  done < "${JOBS:-pending/jobs.txt}"
+  done < "$jobfile"
 }
+case ",$stages," in
+  *,list,*|*,jobs,*)
+    [ -r "$jobfile" ] || { echo "no job file $jobfile"; exit 2; }
+    picked=$(jobs_selected)
+    [ -n "$picked" ] || { echo "no job of $jobfile selected (ONLY='${ONLY:-}' SKIP='${SKIP:-}')"; exit 2; } ;;
+esac
 if [ "$stages" = list ]; then
-  jobs_selected | while read -r name kind args; do
-    [ -f "pending/$name/config.json" ] && echo "resume $name" || echo "start $name"; done
+  while read -r name kind args; do
+    [ -f "pending/$name/config.json" ] && echo "resume $name" || echo "start $name"; done <<< "$picked"
   exit 0
 fi
 
@@ -109,7 +117,7 @@ while read -r name kind args; do
   echo "== $name: $cmd" | tee -a "$out/jobs.txt"
   ( timeout $((budget + 40)) $cmd 2>&1 | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
   pids+=($!)
-done < <(jobs_selected)
+done <<< "$picked"
 pack() { tar czf "$out/pending.tmp" pending 2>/dev/null && mv "$out/pending.tmp" "$out/pending.tgz"; }
 ( while sleep 30; do pack; done ) & packer=$!
 ( while sleep 60; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader \

@@ -1,10 +1,14 @@
 """Where an optimization or sweep run stands, from its folder alone (config.json, log.jsonl, the
-checkpoint folders): no JAX, no replay, so it is cheap beside a running search.
+checkpoint folders): no replay and no compile, so it is cheap beside a running search.
 
 Per run: generations logged and the newest checkpoint (the point a resume starts from), the
 loop's wall time so far, the recent pace and what the remaining generations cost at that pace;
 per instance: its target, status, best so far and its stage, generations since it last
-improved, and the share of its particles' walks that fell in the latest generation.
+improved, and the share of its particles whose first walk fell in the latest generation (the
+log's `fallen`: with --trials 2 that is the flat-ground walk, optimizer.py).
+
+A line cut short (a search killed while it wrote, or a copy taken mid-write) ends the log, as
+it does for a resume (run.py).
 
 The estimate is the median of the last RECENT generations' wall times times the generations
 left: a search's generation costs its longest walks, so it rises as fewer walks fall (and a
@@ -32,15 +36,17 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
     raise ConfigError(f"{folder}: not a run folder (no readable config.json: {e})") from None
   rows: dict[tuple[int, int], dict] = {}
   log = folder / "log.jsonl"
+  cut = None
   if log.exists():
     for n, line in enumerate(log.read_text().splitlines(), 1):
       if not line.strip():
         continue
       try:
         row = json.loads(line)
-        rows[(int(row["generation"]), int(row["run"]))] = row   # a resumed generation: the last
+        rows[(int(row["generation"]), int(row["run"]))] = row
       except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-        raise ConfigError(f"{log}:{n}: not a log line of jaxwalk optimize/sweep") from None
+        cut = n
+        break
   n_runs = len(cfg.get("runs", [])) or 1
   gens = sorted({g for g, _ in rows})
   wall_of = {g: float(row.get("wall_time", 0.0)) for (g, _), row in rows.items()}  # one batch
@@ -49,10 +55,13 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
   total = int(cfg["generations"])
   recent = walls[-RECENT:]
   pace = statistics.median(recent) if recent else None
+  checkpoint = latest_checkpoint_number(folder)
   finished = finished_generation(folder)
+  if finished is not None and (checkpoint > finished or done > finished):
+    finished = None        # resumed past its end with a larger --generations (run.snapshot_best)
   latest = {r: rows[(g, r)] for g in gens for r in range(n_runs) if (g, r) in rows}
   running = [r for r, row in latest.items() if row.get("status", "running") == "running"]
-  left = 0 if finished is not None or (gens and not running) else total - done
+  left = 0 if finished is not None or (gens and not running) else max(0, total - done)
   instances = []
   for r, spec in enumerate(cfg.get("runs", [{}]) or [{}]):
     row = latest.get(r, {})
@@ -65,7 +74,7 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
         "best_speed": row.get("best_speed")})
   return {
       "run_dir": str(folder), "robot": cfg.get("robot"), "generations": total,
-      "logged": done, "checkpoint": latest_checkpoint_number(folder), "finished": finished,
+      "logged": done, "checkpoint": checkpoint, "finished": finished, "cut_at_line": cut,
       "wall_time": sum(walls), "pace": pace, "recent": len(recent),
       "left": left, "eta": None if pace is None else pace * left, "instances": instances}
 
@@ -79,8 +88,11 @@ def _hours(seconds) -> str:
 
 
 def headline(p: dict) -> str:
+  saved = f"checkpoint {p['checkpoint']}" if p["checkpoint"] >= 0 else "no checkpoint"
   state = (f"finished at generation {p['finished']}" if p["finished"] is not None
-           else f"generation {p['logged']} of {p['generations']}, checkpoint {p['checkpoint']}")
+           else f"generation {p['logged']} of {p['generations']}, {saved}")
+  if p["cut_at_line"] is not None:
+    state += f" (log.jsonl cut short at line {p['cut_at_line']}: read up to there)"
   if p["pace"] is None:
     pace = "no generation logged yet"
   elif p["left"] == 0:
@@ -91,7 +103,7 @@ def headline(p: dict) -> str:
   return f"{p['run_dir']} ({p['robot']}): {state}; {pace}"
 
 
-COLUMNS = ("run", "target", "status", "best so far", "stage", "unimproved", "fell (last gen)")
+COLUMNS = ("run", "target", "status", "best so far", "stage", "unimproved", "first walk fell (last gen)")
 
 
 def instance_rows(p: dict) -> list[list[str]]:
