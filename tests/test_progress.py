@@ -14,7 +14,7 @@ from jaxwalk.search import progress as P
 def _row(gen, run, wall, **kw):
   row = {"generation": gen, "run": run, "wall_time": wall, "best_so_far": 100.0 + gen + run,
          "best_so_far_stage": 2, "unimproved": gen - 1, "fallen": 0.25, "status": "running",
-         "stopped_by": None}
+         "stopped_by": None, "best_speed": 0.7125, "best_time": 60.0}
   return {**row, **kw}
 
 
@@ -37,8 +37,8 @@ def test_pace_is_the_median_of_recent_generations(tmp_path):
   assert (p["logged"], p["checkpoint"], p["left"]) == (3, 3, 7)
   assert p["wall_time"] == pytest.approx(700.0)
   assert p["pace"] == pytest.approx(200.0) and p["eta"] == pytest.approx(1400.0)
-  assert P.instance_rows(p) == [["0", "0.50", "running", "103.0", "2", "2", "25%"],
-                                ["1", "0.60", "running", "104.0", "2", "2", "25%"]]
+  assert P.instance_rows(p) == [["0", "0.50", "running", "103.0", "2", "2", "25%", "0.713, 60.0"],
+                                ["1", "0.60", "running", "104.0", "2", "2", "25%", "0.713, 60.0"]]
   assert "generation 3 of 10, checkpoint 3" in P.headline(p) and "7 left" in P.headline(p)
 
 
@@ -71,7 +71,7 @@ def test_finished_unless_resumed_past_its_end(tmp_path):
 def test_markdown_table_has_a_row_per_instance(tmp_path):
   p = P.read_progress(_folder(tmp_path, [_row(1, r, 10.0) for r in (0, 1)]))
   lines = P.format_table(P.instance_rows(p), markdown=True).splitlines()
-  assert len(lines) == 4 and lines[2] == "| 0 | 0.50 | running | 101.0 | 2 | 0 | 25% |"
+  assert len(lines) == 4 and lines[2] == "| 0 | 0.50 | running | 101.0 | 2 | 0 | 25% | 0.713, 60.0 |"
 
 
 def test_bad_folders_are_named_and_the_others_still_printed(tmp_path):

@@ -4,8 +4,9 @@ checkpoint folders): no replay and no compile, so it is cheap beside a running s
 Per run: generations logged and the newest checkpoint (the point a resume starts from), the
 loop's wall time so far, the recent pace and what the remaining generations cost at that pace;
 per instance: its target, status, best so far and its stage, generations since it last
-improved, and the share of its particles whose first walk fell in the latest generation (the
-log's `fallen`: with --trials 2 that is the flat-ground walk, optimizer.py).
+improved, the share of its particles whose first walk fell in the latest generation (the log's
+`fallen`: with --trials 2 that is the flat-ground walk, optimizer.py), and that generation's
+best particle's first walk: its average speed and how long it lasted.
 
 A line cut short (a search killed while it wrote, or a copy taken mid-write) ends the log, as
 it does for a resume (run.py).
@@ -71,7 +72,7 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
         "stopped_by": row.get("stopped_by"),
         "best_so_far": row.get("best_so_far"), "best_so_far_stage": row.get("best_so_far_stage"),
         "unimproved": row.get("unimproved"), "fallen": row.get("fallen"),
-        "best_speed": row.get("best_speed")})
+        "best_speed": row.get("best_speed"), "best_time": row.get("best_time")})
   return {
       "run_dir": str(folder), "robot": cfg.get("robot"), "generations": total,
       "logged": done, "checkpoint": checkpoint, "finished": finished, "cut_at_line": cut,
@@ -103,7 +104,10 @@ def headline(p: dict) -> str:
   return f"{p['run_dir']} ({p['robot']}): {state}; {pace}"
 
 
-COLUMNS = ("run", "target", "status", "best so far", "stage", "unimproved", "first walk fell (last gen)")
+# The last two read the latest generation: the share of first walks that fell, and the first
+# walk of that generation's best particle.
+COLUMNS = ("run", "target", "status", "best so far", "stage", "unimproved",
+           "1st walks fell", "best's 1st walk [m/s, s]")
 
 
 def instance_rows(p: dict) -> list[list[str]]:
@@ -113,7 +117,9 @@ def instance_rows(p: dict) -> list[list[str]]:
     rows.append([str(i["run"]), _num(i["target_speed"], ".2f"), status,
                  _num(i["best_so_far"], ".1f"), _num(i["best_so_far_stage"], "d"),
                  _num(i["unimproved"], "d"),
-                 "-" if i["fallen"] is None else f"{100 * i['fallen']:.0f}%"])
+                 "-" if i["fallen"] is None else f"{100 * i['fallen']:.0f}%",
+                 "-" if i["best_speed"] is None or i["best_time"] is None
+                 else f"{i['best_speed']:.3f}, {i['best_time']:.1f}"])
   return rows
 
 
