@@ -23,7 +23,7 @@ import pathlib
 import statistics
 
 from jaxwalk.assembly.config import ConfigError
-from jaxwalk.search.run import finished_generation, latest_checkpoint_number
+from jaxwalk.search.run import finished_generation, latest_checkpoint_number, read_log
 
 RECENT = 10
 
@@ -35,19 +35,8 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
     cfg = json.loads((folder / "config.json").read_text())["config"]
   except (OSError, json.JSONDecodeError, KeyError) as e:
     raise ConfigError(f"{folder}: not a run folder (no readable config.json: {e})") from None
-  rows: dict[tuple[int, int], dict] = {}
-  log = folder / "log.jsonl"
-  cut = None
-  if log.exists():
-    for n, line in enumerate(log.read_text().splitlines(), 1):
-      if not line.strip():
-        continue
-      try:
-        row = json.loads(line)
-        rows[(int(row["generation"]), int(row["run"]))] = row
-      except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-        cut = n
-        break
+  lines, cut = read_log(folder / "log.jsonl")
+  rows = {(int(row["generation"]), int(row["run"])): row for _, row in lines}
   n_runs = len(cfg.get("runs", [])) or 1
   gens = sorted({g for g, _ in rows})
   wall_of = {g: float(row.get("wall_time", 0.0)) for (g, _), row in rows.items()}  # one batch

@@ -179,6 +179,22 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
   return rows
 
 
+def read_log(path: pathlib.Path) -> tuple[list[tuple[str, dict]], int | None]:
+  """A log's lines (text, row) up to the first that is not a log row, and that line's number
+  (None if none): a line cut by a kill ends the usable log."""
+  rows = []
+  if not path.exists():
+    return rows, None
+  for n, line in enumerate(path.read_text().splitlines(), 1):
+    try:
+      row = json.loads(line)
+      int(row["generation"]), int(row["run"])
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+      return rows, n
+    rows.append((line, row))
+  return rows, None
+
+
 def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> list[list[dict]]:
   """Keep only log lines of generations a checkpoint covers (generation numbers start at 1).
   Returns each run's rows kept, in order."""
@@ -186,14 +202,12 @@ def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> lis
   if not path.exists():
     return rows
   keep = []
-  for line in path.read_text().splitlines():
-    try:
-      row = json.loads(line)
-      if row["generation"] <= generations_done:
-        rows[row["run"]].append(row)
-        keep.append(line)
-    except (json.JSONDecodeError, KeyError, IndexError, TypeError):
-      break   # a line cut by a kill ends the usable log
+  for line, row in read_log(path)[0]:
+    if not 0 <= row["run"] < n_runs:
+      break
+    if row["generation"] <= generations_done:
+      rows[row["run"]].append(row)
+      keep.append(line)
   path.write_text("".join(l + "\n" for l in keep))
   return rows
 
