@@ -135,3 +135,14 @@ def test_resume_warns_when_the_robot_files_changed(tmp_path):
   assert any("changed since this run last started" in w for w in changed.warnings)
   digests = [c["robot_digest"] for c in json.loads((tmp_path / "r" / "config.json").read_text())["commands"]]
   assert len(digests) == 3 and digests[0] == digests[1] != digests[2]
+
+
+def test_time_budget_guess_drops_the_compile():
+  # The numbers of the GPU call of 2026-12-21: a 200 s first generation (the compile in it)
+  # and a 35 s second; 1.5x the slowest of all had stopped a 522 s budget at 235 s.
+  from jaxwalk.search.run import next_generation_guess
+  assert next_generation_guess([]) == 0.0
+  assert next_generation_guess([200.0]) == 200.0
+  assert next_generation_guess([200.0, 35.0]) == pytest.approx(52.5)
+  assert next_generation_guess([200.0, 35.0, 40.0, 30.0]) == pytest.approx(60.0)
+  assert 235.0 + next_generation_guess([200.0, 35.0]) < 522.0

@@ -25,10 +25,12 @@
 #
 # What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt, kernel.jsonl, kernel.md,
 # jobs.txt (every job's output), pending.tgz (every job's folder, packed every 30 s and at the
-# end, so a call cut short still brings back the latest checkpoints).  Unpack pending.tgz in
+# end, so a call cut short still brings back the latest checkpoints), jaxcache.tgz (jax's
+# compile cache, at the end, if under 10 MiB: unpack it in the root, carry .jaxcache next time).  Unpack pending.tgz in
 # the repository root, prune each folder to its latest checkpoint and commit.
 #
-# Wheels: carry .whl (mujoco, mujoco-mjx, evosax and their needs, cp312), see README.
+# Wheels: carry .whl (mujoco, mujoco-mjx, evosax and their needs, cp312), see README; and
+# .jaxcache where the last call brought one back (carry [".whl", ".jaxcache"]).
 set -u
 t0=$(date +%s)
 secs=${1:?seconds}; stages=${2:-bench,kernel,jobs}
@@ -68,9 +70,14 @@ python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upg
   --target /tmp/site .whl/*.whl || exit 1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 MUJOCO_GL=disable XLA_PYTHON_CLIENT_PREALLOCATE=false
 out=${OUT:-/tmp/out}; mkdir -p "$out"
+# jax's persistent compile cache: a sweep's first generation on a bare machine was 200 s of
+# compile against 35 s a generation after (2026-12-21).  It comes back as jaxcache.tgz (when
+# small enough to travel beside .whl); unpacked here in the root, carry .jaxcache next time.
+export JAX_COMPILATION_CACHE_DIR=$PWD/.jaxcache; mkdir -p .jaxcache
 quiet() { grep --line-buffered -v "cuda_executor\|Source Location\|external/xla\|import warp\|mujoco_warp\|Failed to import"; }
 left() { echo $(( secs - ($(date +%s) - t0) )); }
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
+echo "compile cache carried: $(ls .jaxcache | wc -l) entries" | tee -a "$out/gpu.txt"
 python3 -c "import jax, mujoco, evosax; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)" \
   2>&1 | quiet | tee -a "$out/gpu.txt"
 
@@ -125,5 +132,9 @@ pack() { tar czf "$out/pending.tmp" pending 2>/dev/null && mv "$out/pending.tmp"
 wait "${pids[@]}"
 kill $packer $smi 2>/dev/null
 pack
+tar czf "$out/jaxcache.tgz" .jaxcache
+size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB, .whl ~37 of it
+echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed" | tee -a "$out/gpu.txt"
+[ "$size" -gt $((10 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
 grep -h "gen \|stopped\|wrote\|error" "$out/jobs.txt" | tail -n 20
 ls -la "$out"

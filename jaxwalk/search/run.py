@@ -149,6 +149,22 @@ def _robot_for(name: str, torques: str, actuator_fitness: bool) -> Robot:
   return robot
 
 
+def next_generation_guess(walls: list[float]) -> float:
+  """Seconds the next generation of a call will likely take, from the walls of the call's
+  generations so far (what --time-budget stops on).
+
+  The call's first generation includes the compile, so it stands alone as its own bound and is
+  dropped once a later one is known: on the GPU (2026-12-21, three sweeps side by side on one
+  H100) a first generation took 200 s and the second 35 s, and 1.5x the first had stopped a
+  575 s call after 2 of its ~10 generations.  Later ones get 1.5x the slowest for a margin.
+  """
+  if not walls:
+    return 0.0
+  if len(walls) == 1:
+    return walls[0]
+  return 1.5 * max(walls[1:])
+
+
 def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig,
                 progress: list, before: np.ndarray) -> list[dict]:
   """The log rows of one generation.  progress (per run, a patience.Progress, replaced in
@@ -392,18 +408,19 @@ class Run:
     """
     done_here = 0
     started = time.perf_counter()
-    slowest = 0.0
+    walls: list[float] = []
     while not self.done:
       if stop_after is not None and done_here >= stop_after:
         return False
-      if time_budget is not None and time.perf_counter() - started + 1.5 * slowest > time_budget:
+      if (time_budget is not None
+          and time.perf_counter() - started + next_generation_guess(walls) > time_budget):
         return False
       t0 = time.perf_counter()
       before = np.asarray(self.state.best_fitness)
       state, stats = self.opt.generation(self.state, self.active)
       jax.block_until_ready(state)
       wall = time.perf_counter() - t0
-      slowest = max(slowest, wall)
+      walls.append(wall)
       self.state = state
       gen = self.generation
       rows = _stats_rows(gen, stats, wall, self.cfg, self.progress, before)
