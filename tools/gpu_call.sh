@@ -136,5 +136,7 @@ tar czf "$out/jaxcache.tgz" .jaxcache
 size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB, .whl ~37 of it
 echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed" | tee -a "$out/gpu.txt"
 [ "$size" -gt $((10 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
-grep -h "gen \|stopped\|wrote\|error" "$out/jobs.txt" | tail -n 20
+while read -r name kind args; do     # each job's last lines: a slow one's are not crowded out
+  grep -F "[$name] " "$out/jobs.txt" | grep "gen \|stopped\|wrote\|error" | tail -n 6
+done <<< "$picked"
 ls -la "$out"
