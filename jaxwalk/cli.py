@@ -171,6 +171,10 @@ class _Progress:
       for row in rows:
         tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
         tag = f"{tag}/s{row['seed']}" if len(self.cfg.runs) > 1 else tag
+        if row["best_fitness"] is None:       # stopped before this generation: walked none
+          self.console.print(f"gen {row['generation']:>4}/{self.total} {tag:>12}  stopped "
+                             f"({row['stopped_by']})  so far {row['best_so_far']:7.2f}")
+          continue
         self.console.print(
             f"gen {row['generation']:>4}/{self.total} {tag:>12}  best {row['best_fitness']:7.2f} "
             f"mean {row['mean_fitness']:7.2f}  stage {row['best_stage']}  "

@@ -141,6 +141,9 @@ def test_flat_instances_stop_and_the_run_ends_when_all_have(stopped):
       assert improved == (r["generation"] < stop)
       if r["generation"] >= stop:
         assert r["best_so_far"] == mine[stop - 2]["best_so_far"]
+      # It walked the generation it stopped in, none after (optimizer.generation).
+      walked = r["generation"] <= stop
+      assert all((r[k] is not None) == walked for k in ("best_fitness", "fallen", "best_time")), r
   # The natural instances improved (by the schedule) through generation FORCED and ran on
   # past it: the rule is not a timer.
   for run in (0, 1):
@@ -165,7 +168,10 @@ def test_a_stopped_instance_is_frozen(stopped, coman):
   opt = Optimizer.shared(coman, cfg)         # the sweep's compiled functions
   s0 = opt.init()
   active = np.array([False, True, True, True, True, False])
-  s1, _ = opt.generation(s0, active)
+  s1, stats = opt.generation(s0, active)
+  # A stopped instance's particles do not walk: their walks end before the first step.
+  t = np.asarray(stats.best_time)
+  assert np.all(t[~active] == 0.0) and np.all(t[active] > 0.0), t
   for a, b in zip(jax_leaves(s0.es) + [s0.key, s0.best_u, s0.best_fitness],
                   jax_leaves(s1.es) + [s1.key, s1.best_u, s1.best_fitness]):
     a, b = np.asarray(a), np.asarray(b)

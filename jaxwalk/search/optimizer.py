@@ -299,14 +299,18 @@ class Optimizer:
   def _generation_fn(self, s: OptState, active):
     asked = self._ask(s)
     _, _, x, push, *_ = asked
-    states = self._simulate(x, self.search_ground(s), push)
+    # The walks are trial-major, then run, then particle (as _tell reads them).
+    walking = jnp.tile(jnp.repeat(active, self.cfg.popsize), self.cfg.trials)
+    states = self._simulate(x, self.search_ground(s), push, walking)
     return self._tell(s, asked, states, active)
 
   def generation(self, s: OptState, active=None):
     """Run one generation -- ask, every rollout, tell -- as one jitted call.  active: (R,)
-    bool, the runs whose state moves on (default all); a stopped run's particles are still
-    walked (the batch keeps its shape: nothing recompiles and the other runs' walks stay
-    bit-identical), but its CMA-ES state, key and best stay as they were.
+    bool, the runs whose state moves on (default all); a stopped run's particles are drawn
+    but not walked: their walks end before their first step, so the batch keeps its shape
+    (nothing recompiles) and compaction drops them at once, where walking them to the end had
+    cost a sweep as much as a running instance's walks; its CMA-ES state, key and best stay
+    as they were, and its GenerationStats entries describe no walk.
     Returns (next OptState, GenerationStats)."""
     active = np.ones(self.n_runs, bool) if active is None else np.asarray(active, bool)
     if active.shape != (self.n_runs,):

@@ -170,25 +170,28 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
   """The log rows of one generation.  progress (per run, a patience.Progress, replaced in
   place): among others the stage of the run's best so far, which OptState does not hold: it
   is this generation's best stage whenever this generation's best became the best so far.
-  before: (R,) the best so far before this generation.  A stopped run's row describes its
-  frozen population's walks of this generation; its best so far and stage stay."""
+  before: (R,) the best so far before this generation.  A run stopped before this generation
+  walked none of it (optimizer.generation): its row's walk fields are None, its best so far
+  and stage stay."""
   host = jax.tree_util.tree_map(np.asarray, stats)
   rows = []
   for r, spec in enumerate(cfg.runs):
     p = progress[r]
-    if p.stopped_at is None:
+    walked = p.stopped_at is None
+    if walked:
       stage = int(host.best_stage[r]) if host.best_fitness[r] >= host.best_so_far[r] else p.stage
       progress[r] = p = patience_mod.update(
           p, improved=bool(host.best_so_far[r] > before[r]), stage=stage, generation=gen,
           has_target=spec.target_speed is not None, patience=cfg.patience)
     status, rule = patience_mod.status(p, gen, cfg.generations)
+    walks = {"best_fitness": float(host.best_fitness[r]), "mean_fitness": float(host.mean_fitness[r]),
+             "best_stage": int(host.best_stage[r]), "best_speed": float(host.best_speed[r]),
+             "best_cost_of_transport": float(host.best_cot[r]),
+             "best_distance": float(host.best_distance[r]), "best_time": float(host.best_time[r]),
+             "fallen": float(host.fallen[r])}
     rows.append({
         "generation": gen, "run": r, "target_speed": spec.target_speed, "seed": spec.seed,
-        "best_fitness": float(host.best_fitness[r]), "mean_fitness": float(host.mean_fitness[r]),
-        "best_stage": int(host.best_stage[r]), "best_speed": float(host.best_speed[r]),
-        "best_cost_of_transport": float(host.best_cot[r]),
-        "best_distance": float(host.best_distance[r]), "best_time": float(host.best_time[r]),
-        "fallen": float(host.fallen[r]), "best_so_far": float(host.best_so_far[r]),
+        **(walks if walked else dict.fromkeys(walks)), "best_so_far": float(host.best_so_far[r]),
         "best_so_far_stage": p.stage, "unimproved": p.unimproved,
         "status": status, "stopped_by": rule,
         "steps": int(host.steps), "wall_time": wall})

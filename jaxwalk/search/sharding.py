@@ -121,31 +121,32 @@ def padded_size(batch: int, mesh: Mesh) -> int:
 
 
 def shard_batch(fn, mesh: Mesh):
-  """fn(params (B, 20), ground, push (B,)) -> pytree (B, ...), run over the mesh.
+  """fn(params (B, 20), ground, push (B,)[, walking (B,)]) -> pytree (B, ...), run over the mesh.
 
   The ground is one for the batch (scalar fields) or one per walk (fields (B,)), which is
-  then split over the devices with the walks.  Traceable (call it inside jit).  The result
-  has the same leading size B as the input.
+  then split over the devices with the walks, as walking is (rollout._simulate_fn).
+  Traceable (call it inside jit).  The result has the same leading size B as the input.
   """
   on_mesh = batch_sharding(mesh)
 
-  def run(params, ground, push):
+  def run(params, ground, push, walking=None):
     b = params.shape[0]
     per_walk = jnp.ndim(ground.height) == 1
     pad = padded_size(b, mesh) - b
     grow = lambda a: jnp.concatenate([a, jnp.broadcast_to(a[-1:], (pad,) + a.shape[1:])])
+    walks = (params, push) if walking is None else (params, push, walking)
     if pad:
-      params, push = grow(params), grow(push)
+      walks = tuple(grow(a) for a in walks)
       if per_walk:
         ground = jax.tree_util.tree_map(grow, ground)
-    params = jax.lax.with_sharding_constraint(params, on_mesh)
-    push = jax.lax.with_sharding_constraint(push, on_mesh)
+    walks = tuple(jax.lax.with_sharding_constraint(a, on_mesh) for a in walks)
     g_spec = P(AXIS) if per_walk else P()
-    sharded = jax.shard_map(fn, mesh=mesh, in_specs=(P(AXIS), g_spec, P(AXIS)), out_specs=P(AXIS),
+    specs = (P(AXIS), g_spec) + (P(AXIS),) * (len(walks) - 1)
+    sharded = jax.shard_map(fn, mesh=mesh, in_specs=specs, out_specs=P(AXIS),
                             # mjx's internals carry no varying-axis annotations; every output
                             # is per walk anyway (out_specs P(AXIS)), so the check adds nothing.
                             check_vma=False)
-    out = sharded(params, ground, push)
+    out = sharded(walks[0], ground, *walks[1:])
     return jax.tree_util.tree_map(lambda a: a[:b], out) if pad else out
 
   return run

@@ -21,8 +21,8 @@ Its orbax checkpoints are pruned once it has finished (run.Run.prune_checkpoints
 budget once its best so far is at its target (its stage is fitness.TARGET_STAGE; for a
 natural-speed instance, the cost-of-transport stage, fitness.NATURAL_FINAL_STAGE) and has not
 improved for N generations; the sweep ends when every instance has stopped (search/patience.py).
-A stopped instance's CMA-ES state and best are frozen, but its particles are still walked with
-the others (the batch keeps its shape).  Each log line says per instance "status" (running or
+A stopped instance's CMA-ES state and best are frozen and its particles no longer walk (the
+batch keeps its shape; optimizer.generation); its log lines' walk fields are null.  Each log line says per instance "status" (running or
 stopped), "stopped_by" ("patience", or "generations" once the budget is spent) and
 "unimproved" (generations since its best so far last improved); best.json, summary.json and
 instances.csv say which rule stopped each instance and after which generation ("stopped_at").
@@ -105,8 +105,10 @@ def at_target(row: dict) -> bool | None:
 
 
 def generation_summary(rows: list[dict]) -> dict:
-  """One generation's log rows (one per instance) summarized over the instances."""
-  best = np.array([r["best_fitness"] for r in rows])
+  """One generation's log rows (one per instance) summarized over the instances: best, median
+  and fallen over those that walked it (a stopped instance's walk fields are None)."""
+  walked = [r for r in rows if r["best_fitness"] is not None] or [dict(best_fitness=np.nan, fallen=np.nan)]
+  best = np.array([r["best_fitness"] for r in walked])
   flags = [at_target(r) for r in rows]
   with_target = [f for f in flags if f is not None]
   rules = [r.get("stopped_by") for r in rows if r.get("status") == "stopped"]
@@ -115,7 +117,7 @@ def generation_summary(rows: list[dict]) -> dict:
           "best": float(best.max()), "median": float(np.median(best)),
           "best_so_far": max(r["best_so_far"] for r in rows),
           "at_target": sum(with_target), "with_target": len(with_target),
-          "fallen": float(np.mean([r["fallen"] for r in rows])),
+          "fallen": float(np.mean([r["fallen"] for r in walked])),
           "wall_time": rows[0]["wall_time"]}
 
 

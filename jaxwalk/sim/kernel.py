@@ -771,7 +771,7 @@ def _pad(x, batch):
 
 @functools.lru_cache(maxsize=None)
 def simulate_fn(robot, n_steps: int, cfg: KernelConfig | None = None):
-  """jit(params (B, 20), ground, push (B,)) -> final WalkerStates, as rollout._simulate_fn,
+  """jit(params (B, 20), ground, push (B,)[, walking (B,)]) -> final WalkerStates, as rollout._simulate_fn,
   with every chunk of cfg.k_steps steps one kernel launch."""
   from jaxwalk.assembly.params import as_reflex_params
   cfg = cfg or kernel_config()
@@ -779,11 +779,11 @@ def simulate_fn(robot, n_steps: int, cfg: KernelConfig | None = None):
   warm_up(robot, n_steps)   # outside the jit below: the interpreter's constants, computed now
   n_chunks = -(-n_steps // cfg.k_steps)
 
-  def run(params, ground, push):
+  def run(params, ground, push, walking=None):
     b = params.shape[0]
     bp = -(-b // cfg.block) * cfg.block
     rp = as_reflex_params(params)
-    states = walker.initial_states(robot, rp, push)
+    states = walker.initial_states(robot, rp, push, walking)
     sf, si, delay = (_pad(x, bp) for x in pack(lay, states))
     p_rows = _pad(_param_rows(rp, b), bp)
     g_rows = _pad(jnp.stack([jnp.broadcast_to(jnp.asarray(x, jnp.float32), (b,)) for x in ground]), bp)

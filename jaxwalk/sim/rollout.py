@@ -107,8 +107,8 @@ def metrics(robot: Robot, s: walker.WalkerState, duration: float, target_speed, 
                  speed_peak=j.speed_peak, off_actuator_share=off_share)
 
 
-def _initial_states(robot: Robot, params, push):
-  return walker.initial_states(robot, params, push)
+def _initial_states(robot: Robot, params, push, walking=None):
+  return walker.initial_states(robot, params, push, walking)
 
 
 def _chunk(robot: Robot, n_steps: int, state, p, ground: Ground, k0, unroll: int = 1):
@@ -196,7 +196,8 @@ def _scatter_lanes(full, part, index):
 def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int | None = None,
                  sync_axis: str | None = None, compact_min: int = COMPACT_MIN,
                  compact_factor: int = COMPACT_FACTOR):
-  """jit(params (B, 20), ground, push (B,)) -> final states, stopping once all have ended.
+  """jit(params (B, 20), ground, push (B,)[, walking (B,)]) -> final states, stopping once all
+  have ended (walking: the walks that walk at all, walker.initial_states).
 
   `ground` is one Ground for every walk, or a Ground of (B,) fields, one per walk.  The
   states come back with the walks on the first axis whatever the layout.  The robot's
@@ -246,9 +247,9 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
     n = jnp.sum(states.alive.astype(jnp.int32))
     return n if sync_axis is None else jax.lax.pmax(n, sync_axis)
 
-  def run_reference(params, ground: Ground, push):
+  def run_reference(params, ground: Ground, push, walking=None):
     rp = as_reflex_params(params)
-    states = _initial_states(robot, rp, push)
+    states = _initial_states(robot, rp, push, walking)
     chunk = lambda state, p, g, k0: _chunk(robot, n_steps, state, p, g, k0, unroll)
     g_axis = _ground_axis(ground)
 
@@ -262,12 +263,12 @@ def _simulate_fn(robot: Robot, n_steps: int, layout: str = "auto", unroll: int |
     states, _ = jax.lax.while_loop(cond, loop, (states, jnp.int32(0)))
     return states
 
-  def run(params, ground: Ground, push):
+  def run(params, ground: Ground, push, walking=None):
     kind = _layout(layout, params.shape[0])
     if kind == "reference":
-      return run_reference(params, ground, push)
+      return run_reference(params, ground, push, walking)
     rp = as_reflex_params(params)
-    states = _initial_states(robot, rp, push)
+    states = _initial_states(robot, rp, push, walking)
     fr = folded(robot)
     g_axis = _ground_axis(ground)
     step = lambda s, p, g, k: walker.step(fr, p, s, g, k, n_steps)[0]

@@ -131,12 +131,17 @@ def init(robot, params, qvel0=None) -> WalkerState:
       swing_count=jnp.int32(0))
 
 
-def initial_states(robot, params, push) -> WalkerState:
-  """Batched initial states; push (B,) is each walk's initial forward pelvis speed."""
+def initial_states(robot, params, push, walking=None) -> WalkerState:
+  """Batched initial states; push (B,) is each walk's initial forward pelvis speed.
+
+  walking: (B,) bool, the walks that walk at all (default every one).  The others have ended
+  before their first step (not alive, not fallen, 0 steps), so a batch's early stop and
+  compaction drop them: the walks of a sweep's stopped instances (optimizer.generation)."""
   def one(p, v):
     qvel = jnp.zeros((robot.mj_model.nv,), jnp.float32).at[robot.dof["root_x"]].set(v)
     return init(robot, p, qvel)
-  return jax.vmap(one)(params, push)
+  states = jax.vmap(one)(params, push)
+  return states if walking is None else states._replace(alive=states.alive & walking)
 
 
 def trunk_lean(robot, qpos, qvel):
