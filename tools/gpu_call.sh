@@ -26,7 +26,7 @@
 # What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt, kernel.jsonl, kernel.md,
 # jobs.txt (every job's output), pending.tgz (every job's folder, packed every 30 s and at the
 # end, so a call cut short still brings back the latest checkpoints), jaxcache.tgz (jax's
-# compile cache, at the end, if under 10 MiB: unpack it in the root, carry .jaxcache next time).  Unpack pending.tgz in
+# compile cache, at the end, if under 14 MiB: unpack it in the root, carry .jaxcache next time).  Unpack pending.tgz in
 # the repository root, prune each folder to its latest checkpoint and commit.
 #
 # Wheels: carry .whl (mujoco, mujoco-mjx, evosax and their needs, cp312), see README; and
@@ -74,6 +74,10 @@ out=${OUT:-/tmp/out}; mkdir -p "$out"
 # compile against 35 s a generation after (2026-12-21).  It comes back as jaxcache.tgz (when
 # small enough to travel beside .whl); unpacked here in the root, carry .jaxcache next time.
 export JAX_COMPILATION_CACHE_DIR=$PWD/.jaxcache; mkdir -p .jaxcache
+export JAX_COMPILATION_CACHE_MAX_SIZE=$((14 * 1024 * 1024))    # jax evicts the least recently used
+# The entries a call adds are listed in gpu.txt: on 2026-12-21 a resumed atlas- and walkman-sweep
+# missed the entries the call before had written (nao-sweep's hit), not understood yet.
+cache_before=$(ls .jaxcache)
 quiet() { grep --line-buffered -v "cuda_executor\|Source Location\|external/xla\|import warp\|mujoco_warp\|Failed to import"; }
 left() { echo $(( secs - ($(date +%s) - t0) )); }
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
@@ -133,9 +137,10 @@ wait "${pids[@]}"
 kill $packer $smi 2>/dev/null
 pack
 tar czf "$out/jaxcache.tgz" .jaxcache
-size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB, .whl ~37 of it
+size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB: ~15 MiB of files, .whl ~34
 echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed" | tee -a "$out/gpu.txt"
-[ "$size" -gt $((10 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
+comm -13 <(echo "$cache_before") <(ls .jaxcache) | sed 's/^/  new: /' | tee -a "$out/gpu.txt"
+[ "$size" -gt $((14 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
 while read -r name kind args; do     # each job's last lines: a slow one's are not crowded out
   grep -F "[$name] " "$out/jobs.txt" | grep "gen \|stopped\|wrote\|error" | tail -n 6
 done <<< "$picked"
