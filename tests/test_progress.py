@@ -56,6 +56,19 @@ def test_every_instance_stopped_leaves_nothing(tmp_path):
   assert "left" not in P.headline(p)
 
 
+def test_a_stopped_instance_shows_the_last_generation_it_walked(tmp_path):
+  # Instance 0 stopped in generation 2; from generation 3 on it walks none (its rows' walk
+  # fields are None, run._stats_rows), and the table shows generation 2's walks.
+  walked = dict(fallen=0.5, best_speed=0.55, best_time=30.0)
+  none = dict.fromkeys(("fallen", "best_speed", "best_time", "best_fitness"))
+  rows = [_row(1, 0, 10.0), _row(1, 1, 10.0),
+          _row(2, 0, 10.0, status="stopped", stopped_by="patience", **walked), _row(2, 1, 10.0),
+          _row(3, 0, 10.0, status="stopped", stopped_by="patience", **none), _row(3, 1, 10.0)]
+  p = P.read_progress(_folder(tmp_path, rows))
+  assert P.instance_rows(p)[0][2:] == ["stopped (patience)", "103.0", "2", "2", "50%", "0.550, 30.0"]
+  assert P.instance_rows(p)[1][6:] == ["25%", "0.713, 60.0"]
+
+
 def test_finished_unless_resumed_past_its_end(tmp_path):
   folder = _folder(tmp_path, _three(), generations=3)
   (folder / "best.json").write_text(json.dumps({"runs": [{"generations": 3}, {"generations": 3}]}))

@@ -308,9 +308,12 @@ class Optimizer:
     """Run one generation -- ask, every rollout, tell -- as one jitted call.  active: (R,)
     bool, the runs whose state moves on (default all); a stopped run's particles are drawn
     but not walked: their walks end before their first step, so the batch keeps its shape
-    (nothing recompiles) and compaction drops them at once, where walking them to the end had
-    cost a sweep as much as a running instance's walks; its CMA-ES state, key and best stay
-    as they were, and its GenerationStats entries describe no walk.
+    (nothing recompiles) and, in the "lanes" layout (the XLA engine's default), compaction
+    drops them at once, where walking them to the end had cost a sweep as much as a running
+    instance's walks (the "reference" layout and the pallas kernel still step them, frozen,
+    until the batch's early stop; on several devices compaction follows the device with the
+    most walks); its CMA-ES state, key and best stay as they were, and its GenerationStats
+    entries describe no walk.
     Returns (next OptState, GenerationStats)."""
     active = np.ones(self.n_runs, bool) if active is None else np.asarray(active, bool)
     if active.shape != (self.n_runs,):

@@ -9,7 +9,8 @@ best means the search is stuck short of what it is for, so it goes on.
 
 A stopped instance's CMA-ES state, key and best no longer change (optimizer.py freezes them);
 its particles no longer walk (the batch keeps its shape, so nothing recompiles; their walks
-end before their first step and compaction drops them), and the run ends when every instance
+end before their first step, and the default layout's compaction drops them:
+optimizer.generation), and the run ends when every instance
 has stopped.  Each instance stops by one rule: "patience", or "generations" when the
 budget ran out first.  The bookkeeping here is host-side, one Progress per instance, saved
 with every checkpoint (run.py), so a resumed run stops where an uninterrupted one does.

@@ -50,18 +50,22 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
   if finished is not None and (checkpoint > finished or done > finished):
     finished = None        # resumed past its end with a larger --generations (run.snapshot_best)
   latest = {r: rows[(g, r)] for g in gens for r in range(n_runs) if (g, r) in rows}
+  # A stopped instance walks no more generations (its rows' walk fields are None): its walks
+  # are described by the last generation it walked.
+  walked = {r: rows[(g, r)] for g in gens for r in range(n_runs)
+            if (g, r) in rows and rows[(g, r)].get("fallen") is not None}
   running = [r for r, row in latest.items() if row.get("status", "running") == "running"]
   left = 0 if finished is not None or (gens and not running) else max(0, total - done)
   instances = []
   for r, spec in enumerate(cfg.get("runs", [{}]) or [{}]):
-    row = latest.get(r, {})
+    row, walk = latest.get(r, {}), walked.get(r, {})
     instances.append({
         "run": r, "target_speed": spec.get("target_speed"), "seed": spec.get("seed"),
         "status": "finished" if finished is not None else row.get("status", "running"),
         "stopped_by": row.get("stopped_by"),
         "best_so_far": row.get("best_so_far"), "best_so_far_stage": row.get("best_so_far_stage"),
-        "unimproved": row.get("unimproved"), "fallen": row.get("fallen"),
-        "best_speed": row.get("best_speed"), "best_time": row.get("best_time")})
+        "unimproved": row.get("unimproved"), "fallen": walk.get("fallen"),
+        "best_speed": walk.get("best_speed"), "best_time": walk.get("best_time")})
   return {
       "run_dir": str(folder), "robot": cfg.get("robot"), "generations": total,
       "logged": done, "checkpoint": checkpoint, "finished": finished, "cut_at_line": cut,

@@ -1,7 +1,7 @@
 """A batch of walks spread over every visible device (jax.sharding).
 
 One Mesh with a single axis, 'particles', over the devices; a batch function
-f(params (B, 20), ground, push (B,)) -> pytree with leading axis B (rollout._simulate_fn,
+f(params (B, 20), ground, push (B,)[, walking (B,)]) -> pytree with leading axis B (rollout._simulate_fn,
 rollout._record_fn) runs under shard_map, each device on its B / n walks, so no device waits
 for another inside the time loop (each one stops early once its own walks have ended).
 Batches are padded to a multiple of the device count with copies of their last walk and the

@@ -135,8 +135,8 @@ def initial_states(robot, params, push, walking=None) -> WalkerState:
   """Batched initial states; push (B,) is each walk's initial forward pelvis speed.
 
   walking: (B,) bool, the walks that walk at all (default every one).  The others have ended
-  before their first step (not alive, not fallen, 0 steps), so a batch's early stop and
-  compaction drop them: the walks of a sweep's stopped instances (optimizer.generation)."""
+  before their first step (not alive, not fallen, 0 steps), so a batch's early stop and the
+  "lanes" layout's compaction drop them: a sweep's stopped instances (optimizer.generation)."""
   def one(p, v):
     qvel = jnp.zeros((robot.mj_model.nv,), jnp.float32).at[robot.dof["root_x"]].set(v)
     return init(robot, p, qvel)
