@@ -2,6 +2,7 @@
 
     python bench/bench_compaction.py [--robot coman] [--batch 2000] [--duration 12]
                                      [--sigma 0.1] [--configs 1:none,1:32,2:none,2:32,1:32:2]
+                                     [--stopped 0.5]
 
 The batch is what a search generation walks: B parameter vectors drawn around the robot's
 shipped natural gait (each moved by a normal draw of sigma times its range, clipped to its
@@ -11,8 +12,11 @@ rollout._simulate_fn with compact_min MIN ("none": never compacted) and compact_
 (default rollout.COMPACT_FACTOR) on DEVICES host devices
 (sharded and synced as the optimizer runs it), once to compile and once timed; the table
 gives the timed run, the first call (compile included), and whether its walks are the first
-configuration's (steps walked, walk by walk).  Run it on an otherwise idle machine: the
-host device count is fixed when jax starts, so this forces the largest count asked for.
+configuration's (steps walked, walk by walk).  With --stopped F each configuration runs once
+more with its first F of the walks not walking (walker.initial_states' walking mask: a sweep's
+stopped instances), and "same walks" then compares the walking ones with that configuration's
+full batch.  Run it on an otherwise idle machine: the host device count is fixed when jax
+starts, so this forces the largest count asked for.
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ def main(argv=None) -> None:
   ap.add_argument("--duration", type=float, default=12.0)
   ap.add_argument("--sigma", type=float, default=0.1)
   ap.add_argument("--configs", default="1:none,1:32,2:none,2:32")
+  ap.add_argument("--stopped", type=float, default=0.0,
+                  help="also run each configuration with this share of the walks not walking")
   args = ap.parse_args(argv)
   configs = []
   for c in args.configs.split(","):
@@ -79,15 +85,28 @@ def main(argv=None) -> None:
                                       f"no ({int(np.sum(steps != first))} differ)")
     first = steps if first is None else first
     sizes = R.compaction_sizes(B // devices, cm, factor)
-    rows.append((devices, "none" if minimum is None else minimum, "/".join(map(str, sizes)),
+    name = "none" if minimum is None else minimum
+    rows.append((devices, name, "/".join(map(str, sizes)), "-",
                  t_run, t_first, same, float(np.median(steps)) * robot.cfg.dt, float(steps.max()) * robot.cfg.dt))
     print(rows[-1], flush=True)
+    if args.stopped > 0:
+      walking = np.arange(B) >= int(round(args.stopped * B))
+      w = jnp.asarray(walking)
+      t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push, w)); t_first = time.perf_counter() - t
+      t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push, w)); t_run = time.perf_counter() - t
+      part = np.asarray(st.steps_alive)
+      ok = np.array_equal(part[walking], steps[walking]) and not part[~walking].any()
+      same = "yes" if ok else f"no ({int(np.sum(part[walking] != steps[walking]))} differ)"
+      rows.append((devices, name, "/".join(map(str, sizes)), f"{100 * args.stopped:.0f}%",
+                   t_run, t_first, same, float(np.median(part[walking])) * robot.cfg.dt,
+                   float(part.max()) * robot.cfg.dt))
+      print(rows[-1], flush=True)
   print(f"\n{args.robot}, {B} walks of up to {args.duration:g} s over the search's bumps, sigma {args.sigma}, "
         f"{jax.devices()[0].platform}\n")
-  print("| devices | compact_min | batch sizes per device | run [s] | first call [s] | same walks | median / longest walk [s] |")
-  print("|---:|---:|---|---:|---:|---|---:|")
-  for d, m, sz, tr, tf, same, med, mx in rows:
-    print(f"| {d} | {m} | {sz} | {tr:.1f} | {tf:.1f} | {same} | {med:.2f} / {mx:.2f} |")
+  print("| devices | compact_min | batch sizes per device | not walking | run [s] | first call [s] | same walks | median / longest walk [s] |")
+  print("|---:|---:|---|---:|---:|---:|---|---:|")
+  for d, m, sz, off, tr, tf, same, med, mx in rows:
+    print(f"| {d} | {m} | {sz} | {off} | {tr:.1f} | {tf:.1f} | {same} | {med:.2f} / {mx:.2f} |")
 
 
 if __name__ == "__main__":
