@@ -70,6 +70,12 @@ def main(argv=None) -> None:
                   period=jnp.full(B, period), phase=jnp.asarray(rng.uniform(0, period, B)))
   ground = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float32), ground)
   push = R.push_speeds(jax.random.PRNGKey(1), B, robot.perturbation_speed)
+  def twice(f, *call_args):
+    """(result, seconds of the second call, of the first: compile included)."""
+    t = time.perf_counter(); jax.block_until_ready(f(*call_args)); t_first = time.perf_counter() - t
+    t = time.perf_counter(); st = jax.block_until_ready(f(*call_args))
+    return st, time.perf_counter() - t, t_first
+
   rows, first = [], None
   for devices, minimum, factor in configs:
     cm = 10**9 if minimum is None else minimum
@@ -78,8 +84,7 @@ def main(argv=None) -> None:
                        sync_axis=sharding.AXIS if devices > 1 else None)
     if devices > 1:
       f = sharding.shard_batch(f, sharding.make_mesh(devices))
-    t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push)); t_first = time.perf_counter() - t
-    t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push)); t_run = time.perf_counter() - t
+    st, t_run, t_first = twice(f, x, ground, push)
     steps = np.asarray(st.steps_alive)
     same = "-" if first is None else ("yes" if np.array_equal(steps, first) else
                                       f"no ({int(np.sum(steps != first))} differ)")
@@ -91,9 +96,7 @@ def main(argv=None) -> None:
     print(rows[-1], flush=True)
     if args.stopped > 0:
       walking = np.arange(B) >= int(round(args.stopped * B))
-      w = jnp.asarray(walking)
-      t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push, w)); t_first = time.perf_counter() - t
-      t = time.perf_counter(); st = jax.block_until_ready(f(x, ground, push, w)); t_run = time.perf_counter() - t
+      st, t_run, t_first = twice(f, x, ground, push, jnp.asarray(walking))
       part = np.asarray(st.steps_alive)
       ok = np.array_equal(part[walking], steps[walking]) and not part[~walking].any()
       same = "yes" if ok else f"no ({int(np.sum(part[walking] != steps[walking]))} differ)"

@@ -157,6 +157,7 @@ class _Progress:
     self.console.print(text)
 
   def __call__(self, rows):
+    from jaxwalk.search.run import walked
     from jaxwalk.search.sweep import generation_summary
     if not rows:
       return
@@ -171,7 +172,7 @@ class _Progress:
       for row in rows:
         tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
         tag = f"{tag}/s{row['seed']}" if len(self.cfg.runs) > 1 else tag
-        if row["best_fitness"] is None:       # stopped before this generation: walked none
+        if not walked(row):                   # stopped before this generation
           self.console.print(f"gen {row['generation']:>4}/{self.total} {tag:>12}  stopped "
                              f"({row['stopped_by']})  so far {row['best_so_far']:7.2f}")
           continue

@@ -23,7 +23,7 @@ import pathlib
 import statistics
 
 from jaxwalk.assembly.config import ConfigError
-from jaxwalk.search.run import finished_generation, latest_checkpoint_number, read_log
+from jaxwalk.search.run import finished_generation, latest_checkpoint_number, read_log, walked as walked_row
 
 RECENT = 10
 
@@ -53,7 +53,7 @@ def read_progress(run_dir: str | pathlib.Path) -> dict:
   # A stopped instance walks no more generations (its rows' walk fields are None): its walks
   # are described by the last generation it walked.
   walked = {r: rows[(g, r)] for g in gens for r in range(n_runs)
-            if (g, r) in rows and rows[(g, r)].get("fallen") is not None}
+            if (g, r) in rows and walked_row(rows[(g, r)])}
   running = [r for r, row in latest.items() if row.get("status", "running") == "running"]
   left = 0 if finished is not None or (gens and not running) else max(0, total - done)
   instances = []

@@ -165,6 +165,12 @@ def next_generation_guess(walls: list[float]) -> float:
   return 1.5 * max(walls[1:])
 
 
+def walked(row: dict) -> bool:
+  """Whether a log row's instance walked its generation: one stopped before it did not, and
+  its row's walk fields are None (_stats_rows)."""
+  return row.get("fallen") is not None
+
+
 def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig,
                 progress: list, before: np.ndarray) -> list[dict]:
   """The log rows of one generation.  progress (per run, a patience.Progress, replaced in

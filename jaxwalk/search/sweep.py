@@ -107,7 +107,8 @@ def at_target(row: dict) -> bool | None:
 def generation_summary(rows: list[dict]) -> dict:
   """One generation's log rows (one per instance) summarized over the instances: best, median
   and fallen over those that walked it (a stopped instance's walk fields are None)."""
-  walked = [r for r in rows if r["best_fitness"] is not None] or [dict(best_fitness=np.nan, fallen=np.nan)]
+  from jaxwalk.search.run import walked as walked_row
+  walked = [r for r in rows if walked_row(r)] or [dict(best_fitness=np.nan, fallen=np.nan)]
   best = np.array([r["best_fitness"] for r in walked])
   flags = [at_target(r) for r in rows]
   with_target = [f for f in flags if f is not None]
