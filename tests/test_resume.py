@@ -143,6 +143,6 @@ def test_time_budget_guess_drops_the_compile():
   from jaxwalk.search.run import next_generation_guess
   assert next_generation_guess([]) == 0.0
   assert next_generation_guess([200.0]) == 200.0
-  assert next_generation_guess([200.0, 35.0]) == pytest.approx(52.5)
-  assert next_generation_guess([200.0, 35.0, 40.0, 30.0]) == pytest.approx(60.0)
+  assert next_generation_guess([200.0, 35.0]) == pytest.approx(42.0)
+  assert next_generation_guess([200.0, 35.0, 40.0, 30.0]) == pytest.approx(48.0)
   assert 235.0 + next_generation_guess([200.0, 35.0]) < 522.0

@@ -118,7 +118,7 @@ for st in "${want[@]}"; do
 done
 case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 
-budget=$(( $(left) - 45 ))       # the re-evaluation at a run's end and the last pack
+budget=$(( $(left) - 30 ))       # the re-evaluation at a run's end and the last pack
 [ $budget -lt 60 ] && { echo "too little time left for the jobs ($budget s)"; ls -la "$out"; exit 0; }
 pids=()
 while read -r name kind args; do

@@ -156,13 +156,15 @@ def next_generation_guess(walls: list[float]) -> float:
   The call's first generation includes the compile, so it stands alone as its own bound and is
   dropped once a later one is known: on the GPU (2026-12-21, three sweeps side by side on one
   H100) a first generation took 200 s and the second 35 s, and 1.5x the first had stopped a
-  575 s call after 2 of its ~10 generations.  Later ones get 1.5x the slowest for a margin.
+  575 s call after 2 of its ~10 generations.  Later ones get 1.2x the slowest for a margin
+  (1.5x left ~115 s of each 575 s call unused on 2026-12-21, four sweeps side by side at
+  ~73 s a generation; a generation that overruns still has the call's timeout margin).
   """
   if not walls:
     return 0.0
   if len(walls) == 1:
     return walls[0]
-  return 1.5 * max(walls[1:])
+  return 1.2 * max(walls[1:])
 
 
 def walked(row: dict) -> bool:
