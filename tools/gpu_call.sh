@@ -19,6 +19,8 @@
 #           ONLY=PAT,PAT keeps the jobs whose name matches one of the shell patterns, SKIP=PAT,PAT
 #           leaves those out (e.g. ONLY='*-sweep'; SKIP=NAME for a run another machine writes);
 #           JOBS=FILE takes the jobs from another file of the same form
+#           MPS=1 runs them through CUDA's multi-process service (their kernels at the same
+#           time; falls back to taking turns where it cannot start)
 #   list    (alone) print the jobs the jobs stage would run (resume or start), nothing installed
 #           or run: `ONLY='*-sweep' bash tools/gpu_call.sh 0 list` checks a call's pick here first;
 #           an empty pick or a missing job file is an error (exit 2), for list and jobs alike
@@ -84,6 +86,29 @@ nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | 
 echo "compile cache carried: $(ls .jaxcache | wc -l) entries" | tee -a "$out/gpu.txt"
 python3 -c "import jax, mujoco, evosax; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)" \
   2>&1 | quiet | tee -a "$out/gpu.txt"
+
+# MPS=1: the jobs' processes share the card through CUDA's multi-process service, so their
+# kernels can run at the same time instead of taking turns.  Side by side without it, three
+# sweeps took 44 s a generation each on an H100 where one alone needs ~12 s (2026-12-21,
+# BENCHMARKS "What these calls show"): each step is a few small kernels whose latency, not the
+# card's width, sets the pace.  The daemon is a user process under /tmp that this script stops
+# at its end (no setting of the card changes); if it does not start, or a process cannot
+# reach the card through it, the call goes on without it and gpu.txt says so.
+if [ -n "${MPS:-}" ]; then
+  export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps-pipe CUDA_MPS_LOG_DIRECTORY=/tmp/mps-log
+  mkdir -p "$CUDA_MPS_PIPE_DIRECTORY" "$CUDA_MPS_LOG_DIRECTORY"
+  mps_off() { echo quit | nvidia-cuda-mps-control >/dev/null 2>&1; }
+  if command -v nvidia-cuda-mps-control >/dev/null && nvidia-cuda-mps-control -d \
+     && timeout 60 python3 -c "import jax, jax.numpy as jnp; print(float(jnp.ones(4).sum()))" >/dev/null 2>&1; then
+    trap mps_off EXIT
+    echo "MPS: daemon up, the jobs share the card through it" | tee -a "$out/gpu.txt"
+  else
+    mps_off; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY
+    echo "MPS: not available here ($(command -v nvidia-cuda-mps-control || echo 'no nvidia-cuda-mps-control')), the jobs take turns" \
+      | tee -a "$out/gpu.txt"
+    tail -n 5 /tmp/mps-log/control.log 2>/dev/null | sed 's/^/  /' | tee -a "$out/gpu.txt"
+  fi
+fi
 
 IFS=, read -ra want <<< "$stages"
 for st in "${want[@]}"; do
