@@ -87,3 +87,17 @@ def test_an_empty_pick_or_a_missing_job_file_stops_the_call():
   for env, says in (({"ONLY": "no-such-job"}, "no job of"), ({"JOBS": "pending/none.txt"}, "no job file")):
     done = _call(env)
     assert done.returncode == 2 and says in done.stdout
+
+
+def test_mps_falls_back_to_taking_turns_where_it_cannot_start(tmp_path):
+  # MPS=1 on a machine without CUDA's multi-process service (this one): the call must go on
+  # with the jobs taking turns, not with its processes pointed at a daemon that is not there.
+  script = (ROOT / "tools" / "gpu_call.sh").read_text()
+  start = script.index('if [ -n "${MPS:-}" ]; then')
+  block = script[start:script.index("\nfi\n", start) + 4]
+  probe = block + 'echo "pipe=${CUDA_MPS_PIPE_DIRECTORY:-unset}"\n'
+  env = {**os.environ, "MPS": "1", "out": str(tmp_path), "PATH": "/usr/bin:/bin"}
+  done = subprocess.run(["bash", "-c", probe], env=env, capture_output=True, text=True, timeout=120)
+  assert done.returncode == 0, done.stderr
+  assert "pipe=unset" in done.stdout
+  assert "MPS: not available here" in (tmp_path / "gpu.txt").read_text()
