@@ -67,7 +67,8 @@ def _call(env):
 def _listed(env):
   done = _call(env)
   assert done.returncode == 0, done.stdout + done.stderr
-  return [line.split() for line in done.stdout.splitlines()]
+  assert "MiB of 64" in done.stdout.splitlines()[-1], "the list ends with what a call would send"
+  return [line.split() for line in done.stdout.splitlines() if line.split()[0] in ("resume", "start")]
 
 
 def test_the_call_selects_jobs_by_name():

@@ -65,6 +65,15 @@ esac
 if [ "$stages" = list ]; then
   while read -r name kind args; do
     [ -f "pending/$name/config.json" ] && echo "resume $name" || echo "start $name"; done <<< "$picked"
+  # What a call carrying .whl and .jaxcache sends (the device refuses more than 64 MiB): the
+  # tracked and untracked-not-ignored files plus those two folders.
+  if git rev-parse --git-dir >/dev/null 2>&1; then
+    tree=$(git ls-files -co --exclude-standard -z | xargs -0 -r stat -c %s 2>/dev/null | awk '{s+=$1} END {print s+0}')
+    whl=$(du -sb .whl 2>/dev/null | cut -f1); cache=$(du -sb .jaxcache 2>/dev/null | cut -f1)
+    total=$(( tree + ${whl:-0} + ${cache:-0} ))
+    echo "travels with carry [.whl, .jaxcache]: $(( total / 1048576 )) MiB of 64 (files $(( tree / 1048576 )), .whl $(( ${whl:-0} / 1048576 )), .jaxcache $(( ${cache:-0} / 1048576 )))"
+    [ $total -gt $(( 64 * 1048576 )) ] && { echo "over the device's 64 MiB: carry less (.jaxcache) or ignore more"; exit 2; }
+  fi
   exit 0
 fi
 
