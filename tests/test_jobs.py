@@ -59,7 +59,7 @@ def test_every_job_line_parses(path):
 
 
 def _call(env):
-  env = {**os.environ, "JOBS": "pending/jobs.txt", "ONLY": "", "SKIP": "", **env}
+  env = {**os.environ, "JOBS": "pending/jobs.txt", "ONLY": "", "SKIP": "", "SIZE_CHECK": "0", **env}
   return subprocess.run(["bash", "tools/gpu_call.sh", "0", "list"], cwd=ROOT,
                         capture_output=True, text=True, env=env)
 
@@ -67,7 +67,7 @@ def _call(env):
 def _listed(env):
   done = _call(env)
   assert done.returncode == 0, done.stdout + done.stderr
-  assert "MiB of 64" in done.stdout.splitlines()[-1], "the list ends with what a call would send"
+  assert "MiB of 64" in done.stdout, "the list says what a call would send"
   return [line.split() for line in done.stdout.splitlines() if line.split()[0] in ("resume", "start")]
 
 
@@ -90,15 +90,44 @@ def test_an_empty_pick_or_a_missing_job_file_stops_the_call():
     assert done.returncode == 2 and says in done.stdout
 
 
-def test_mps_falls_back_to_taking_turns_where_it_cannot_start(tmp_path):
-  # MPS=1 on a machine without CUDA's multi-process service (this one): the call must go on
-  # with the jobs taking turns, not with its processes pointed at a daemon that is not there.
+
+def _mps_block(tmp_path, d_works: bool, gpu_works: bool):
+  """Run gpu_call.sh's MPS=1 block with fake nvidia-cuda-mps-control and python3 first on
+  PATH (every machine the same, with or without NVIDIA's tools); return what it printed,
+  gpu.txt and what the fake daemon was asked."""
   script = (ROOT / "tools" / "gpu_call.sh").read_text()
-  start = script.index('if [ -n "${MPS:-}" ]; then')
+  start = script.index('if [ "${MPS:-}" = 1 ]; then')
   block = script[start:script.index("\nfi\n", start) + 4]
-  probe = block + 'echo "pipe=${CUDA_MPS_PIPE_DIRECTORY:-unset}"\n'
-  env = {**os.environ, "MPS": "1", "out": str(tmp_path), "PATH": "/usr/bin:/bin"}
-  done = subprocess.run(["bash", "-c", probe], env=env, capture_output=True, text=True, timeout=120)
+  bin_ = tmp_path / "bin"
+  bin_.mkdir()
+  asked = tmp_path / "asked.txt"
+  (bin_ / "nvidia-cuda-mps-control").write_text(
+    f'#!/bin/sh\nif [ "$1" = -d ]; then echo start >> {asked}; exit {0 if d_works else 1}; fi\n'
+    f'read line; echo "$line" >> {asked}\n')
+  (bin_ / "python3").write_text(f"#!/bin/sh\nexit {0 if gpu_works else 1}\n")
+  for f in bin_.iterdir():
+    f.chmod(0o755)
+  env = {**os.environ, "MPS": "1", "out": str(tmp_path), "TMPDIR": str(tmp_path),
+         "PATH": f"{bin_}:{os.environ['PATH']}"}
+  done = subprocess.run(["bash", "-c", block + 'echo "pipe=${CUDA_MPS_PIPE_DIRECTORY:-unset}"\n'],
+                        env=env, capture_output=True, text=True, timeout=60)
   assert done.returncode == 0, done.stderr
-  assert "pipe=unset" in done.stdout
-  assert "MPS: not available here" in (tmp_path / "gpu.txt").read_text()
+  return done.stdout, (tmp_path / "gpu.txt").read_text(), asked.read_text().split()
+
+
+@pytest.mark.parametrize("d_works, gpu_works", [(False, False), (True, False)])
+def test_mps_falls_back_to_taking_turns_where_it_cannot_start(tmp_path, d_works, gpu_works):
+  # The daemon does not start, or starts but a jax process cannot reach the GPU through it:
+  # the call goes on with the jobs taking turns, not pointed at a daemon that is not there,
+  # and the daemon it may have started is told to quit.
+  out, gpu, asked = _mps_block(tmp_path, d_works, gpu_works)
+  assert "pipe=unset" in out
+  assert "MPS: not available here" in gpu
+  assert asked[-1] == "quit"
+
+
+def test_mps_serves_the_jobs_where_it_starts_and_quits_at_the_end(tmp_path):
+  out, gpu, asked = _mps_block(tmp_path, True, True)
+  assert f"pipe={tmp_path}/mps/pipe" in out
+  assert "MPS: daemon up" in gpu
+  assert asked == ["quit", "start", "quit"]      # a leftover daemon stopped first, then at exit

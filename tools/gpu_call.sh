@@ -20,7 +20,7 @@
 #           leaves those out (e.g. ONLY='*-sweep'; SKIP=NAME for a run another machine writes);
 #           JOBS=FILE takes the jobs from another file of the same form
 #           MPS=1 runs them through CUDA's multi-process service (their kernels at the same
-#           time; falls back to taking turns where it cannot start)
+#           time; falls back to taking turns where it cannot start; after bench and kernel)
 #   list    (alone) print the jobs the jobs stage would run (resume or start), nothing installed
 #           or run: `ONLY='*-sweep' bash tools/gpu_call.sh 0 list` checks a call's pick here first;
 #           an empty pick or a missing job file is an error (exit 2), for list and jobs alike
@@ -68,11 +68,14 @@ if [ "$stages" = list ]; then
   # What a call carrying .whl and .jaxcache sends (the device refuses more than 64 MiB): the
   # tracked and untracked-not-ignored files plus those two folders.
   if git rev-parse --git-dir >/dev/null 2>&1; then
-    tree=$(git ls-files -co --exclude-standard -z | xargs -0 -r stat -c %s 2>/dev/null | awk '{s+=$1} END {print s+0}')
+    tree=$(git ls-files -co --exclude-standard -z -- . ':!.whl' ':!.jaxcache' | xargs -0 -r stat -c %s 2>/dev/null | awk '{s+=$1} END {print s+0}')
     whl=$(du -sb .whl 2>/dev/null | cut -f1); cache=$(du -sb .jaxcache 2>/dev/null | cut -f1)
     total=$(( tree + ${whl:-0} + ${cache:-0} ))
     echo "travels with carry [.whl, .jaxcache]: $(( total / 1048576 )) MiB of 64 (files $(( tree / 1048576 )), .whl $(( ${whl:-0} / 1048576 )), .jaxcache $(( ${cache:-0} / 1048576 )))"
-    [ $total -gt $(( 64 * 1048576 )) ] && { echo "over the device's 64 MiB: carry less (.jaxcache) or ignore more"; exit 2; }
+    if [ $total -gt $(( 64 * 1048576 )) ]; then
+      echo "over the device's 64 MiB: carry less (.jaxcache) or ignore more"
+      [ "${SIZE_CHECK:-1}" = 0 ] || exit 2      # SIZE_CHECK=0: the pick alone (tests)
+    fi
   fi
   exit 0
 fi
@@ -95,29 +98,6 @@ nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | 
 echo "compile cache carried: $(ls .jaxcache | wc -l) entries" | tee -a "$out/gpu.txt"
 python3 -c "import jax, mujoco, evosax; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)" \
   2>&1 | quiet | tee -a "$out/gpu.txt"
-
-# MPS=1: the jobs' processes share the card through CUDA's multi-process service, so their
-# kernels can run at the same time instead of taking turns.  Side by side without it, three
-# sweeps took 44 s a generation each on an H100 where one alone needs ~12 s (2026-12-21,
-# BENCHMARKS "What these calls show"): each step is a few small kernels whose latency, not the
-# card's width, sets the pace.  The daemon is a user process under /tmp that this script stops
-# at its end (no setting of the card changes); if it does not start, or a process cannot
-# reach the card through it, the call goes on without it and gpu.txt says so.
-if [ -n "${MPS:-}" ]; then
-  export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps-pipe CUDA_MPS_LOG_DIRECTORY=/tmp/mps-log
-  mkdir -p "$CUDA_MPS_PIPE_DIRECTORY" "$CUDA_MPS_LOG_DIRECTORY"
-  mps_off() { echo quit | nvidia-cuda-mps-control >/dev/null 2>&1; }
-  if command -v nvidia-cuda-mps-control >/dev/null && nvidia-cuda-mps-control -d \
-     && timeout 60 python3 -c "import jax, jax.numpy as jnp; print(float(jnp.ones(4).sum()))" >/dev/null 2>&1; then
-    trap mps_off EXIT
-    echo "MPS: daemon up, the jobs share the card through it" | tee -a "$out/gpu.txt"
-  else
-    mps_off; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY
-    echo "MPS: not available here ($(command -v nvidia-cuda-mps-control || echo 'no nvidia-cuda-mps-control')), the jobs take turns" \
-      | tee -a "$out/gpu.txt"
-    tail -n 5 /tmp/mps-log/control.log 2>/dev/null | sed 's/^/  /' | tee -a "$out/gpu.txt"
-  fi
-fi
 
 IFS=, read -ra want <<< "$stages"
 for st in "${want[@]}"; do
@@ -152,6 +132,36 @@ for st in "${want[@]}"; do
 done
 case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 
+# MPS=1: the jobs' processes share the card through CUDA's multi-process service, so their
+# kernels can run at the same time instead of taking turns.  Side by side without it, three
+# sweeps took 44 s a generation each on an H100 where one alone needs ~12 s (2026-12-21,
+# BENCHMARKS "What these calls show"): each step is a few small kernels whose latency, not the
+# card's width, sets the pace.  The daemon is a user process under $TMPDIR that this script
+# stops at its end (no setting of the card changes); if it does not start, or a jax process
+# cannot reach the GPU through it, the jobs run without it and gpu.txt says so.  Started
+# here, after the bench and kernel stages, so that their timings stay those of a plain card.
+if [ "${MPS:-}" = 1 ]; then
+  mps=${TMPDIR:-/tmp}/mps
+  export CUDA_MPS_PIPE_DIRECTORY=$mps/pipe CUDA_MPS_LOG_DIRECTORY=$mps/log
+  mkdir -p "$CUDA_MPS_PIPE_DIRECTORY" "$CUDA_MPS_LOG_DIRECTORY"
+  # quit waits for the daemon's clients; bounded, so a stuck one cannot hold the call
+  mps_off() { echo quit | timeout 10 nvidia-cuda-mps-control >/dev/null 2>&1; }
+  mps_off    # a daemon left by a call killed before its end would refuse to start again
+  if command -v nvidia-cuda-mps-control >/dev/null \
+     && nvidia-cuda-mps-control -d </dev/null >/dev/null 2>&1 \
+     && JAX_PLATFORMS=cuda timeout 60 python3 -c "import jax, jax.numpy as jnp
+assert jax.default_backend() == 'gpu'
+jnp.ones(4).sum().block_until_ready()" >/dev/null 2>&1; then
+    trap mps_off EXIT
+    echo "MPS: daemon up, the jobs share the card through it" | tee -a "$out/gpu.txt"
+  else
+    mps_off; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY
+    echo "MPS: not available here ($(command -v nvidia-cuda-mps-control || echo 'no nvidia-cuda-mps-control')), the jobs take turns" \
+      | tee -a "$out/gpu.txt"
+    tail -n 5 "$mps/log/control.log" 2>/dev/null | sed 's/^/  /' | tee -a "$out/gpu.txt"
+  fi
+fi
+
 budget=$(( $(left) - 30 ))       # the re-evaluation at a run's end and the last pack
 [ $budget -lt 60 ] && { echo "too little time left for the jobs ($budget s)"; ls -la "$out"; exit 0; }
 pids=()
@@ -160,7 +170,7 @@ while read -r name kind args; do
   if [ -f "$dir/config.json" ]; then cmd="python3 -m jaxwalk.cli $kind --resume $dir --time-budget $budget"
   else cmd="python3 -m jaxwalk.cli $kind $args --out $dir --time-budget $budget"; fi
   echo "== $name: $cmd" | tee -a "$out/jobs.txt"
-  ( timeout $((budget + 40)) $cmd 2>&1 | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
+  ( timeout -k 5 $((budget + 40)) $cmd 2>&1 | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
   pids+=($!)
 done <<< "$picked"
 pack() { tar czf "$out/pending.tmp" pending 2>/dev/null && mv "$out/pending.tmp" "$out/pending.tgz"; }
