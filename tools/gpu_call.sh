@@ -173,14 +173,17 @@ while read -r name kind args; do
   ( timeout -k 5 $((budget + 40)) $cmd 2>&1 | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
   pids+=($!)
 done <<< "$picked"
-pack() { tar czf "$out/pending.tmp" pending 2>/dev/null && mv "$out/pending.tmp" "$out/pending.tgz"; }
-( while sleep 30; do pack; done ) & packer=$!
+# pack TMP: each packer its own temporary name, so a periodic tar still writing when its loop
+# is killed cannot mix with the final one
+pack() { tar czf "$out/$1" pending 2>/dev/null && mv "$out/$1" "$out/pending.tgz"; }
+( while sleep 30; do pack pending.tmp; done ) & packer=$!
 ( while sleep 60; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader \
     | sed "s/^/$(date +%T) /" >> "$out/gpu.txt"; done ) & smi=$!
 wait "${pids[@]}"
 kill $packer $smi 2>/dev/null
-pack
+pack pending.last
 tar czf "$out/jaxcache.tgz" .jaxcache
+rm -f "$out/pending.tmp"       # an interrupted periodic pack, never moved into place
 size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB: ~15 MiB of files, .whl ~34
 echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed" | tee -a "$out/gpu.txt"
 comm -13 <(echo "$cache_before") <(ls .jaxcache) | sed 's/^/  new: /' | tee -a "$out/gpu.txt"
