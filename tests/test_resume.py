@@ -41,7 +41,9 @@ def test_sigkill_then_resume_is_bit_identical(tmp_path):
   a = _cli(*ARGS, "--out", str(full))
   b = _cli(*ARGS, "--out", str(killed))
   deadline = time.time() + 600
-  while len(_log(killed)) < 2:           # generation 2 is checkpointed before its log line
+  # Generation 2's log line is written just before its checkpoint: the kill may land between
+  # the two, and then the resume drops that line and walks generation 2 again.
+  while len(_log(killed)) < 2:
     assert b.poll() is None, b.stdout.read()
     assert time.time() < deadline
     time.sleep(0.05)

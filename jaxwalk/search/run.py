@@ -435,12 +435,15 @@ class Run:
       self.state = state
       gen = self.generation
       rows = _stats_rows(gen, stats, wall, self.cfg, self.progress, before)
-      if gen % self.checkpoint_every == 0 or self.done:
-        self.ckpt.save(gen, self.state, self._meta())
+      # The log before the checkpoint: a kill between the two leaves rows past the newest
+      # checkpoint, which a resume drops (_truncate_log) and writes again, where the other
+      # order would leave that generation's rows missing for good.
       if self.writer:
         with self.log_path.open("a") as f:
           for row in rows:
             f.write(json.dumps(row) + "\n")
+      if gen % self.checkpoint_every == 0 or self.done:
+        self.ckpt.save(gen, self.state, self._meta())
       done_here += 1
       if on_generation is not None:
         on_generation(rows)
