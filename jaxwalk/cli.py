@@ -226,8 +226,13 @@ def _run_optimizer(run, stop_after, time_budget, header: str, *, sweep: bool, ke
       if run.writer:
         for line in _summary_lines(json.loads(path.read_text())):
           progress.print(line)
-        progress.print(f"wrote {path}, {path.with_suffix('.csv').name}, speed.png, cot.png, "
-                       f"stride.png and best/ in {run.dir}")
+        from jaxwalk.search.sweep import missing_plots
+        missing = missing_plots(run.dir)
+        progress.print(f"wrote {path}, {path.with_suffix('.csv').name}, "
+                       + ("" if missing else "speed.png, cot.png, stride.png ") + f"and best/ in {run.dir}")
+        if missing:
+          progress.print(f"drew no plots (no matplotlib here): `jaxwalk sweep --resume {run.dir}` "
+                         "draws them from summary.json where it is installed")
       run.prune_checkpoints(keep_last=keep_checkpoint)
       progress.print("kept the final checkpoint (--keep-checkpoint)" if keep_checkpoint
                      else "removed the checkpoints (the sweep is finished)")
@@ -394,6 +399,12 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
       except RunFinished as done:
         if generations is None or generations <= done.generation:
           what = "summary.json, best/" if (done.dir / "summary.json").is_file() else "best.json"
+          from jaxwalk.search import sweep as sweep_mod
+          if sweep and (done.dir / "summary.json").is_file() and sweep_mod.missing_plots(done.dir):
+            # finished where matplotlib was not (the GPU machine): draw what it could not
+            data = json.loads((done.dir / "summary.json").read_text())
+            if sweep_mod.draw_plots(done.dir, data):
+              typer.echo(f"drew {', '.join(sweep_mod.PLOTS)} in {done.dir} from its summary.json", err=True)
           typer.echo(f"{done.dir} is finished (generation {done.generation}); its results are in "
                      f"{what}. Nothing to resume.", err=True)
           return

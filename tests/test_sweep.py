@@ -7,6 +7,8 @@ once for the module; a second, stopped and resumed, reuses its compiled function
 import csv
 import json
 import math
+import shutil
+import sys
 
 import numpy as np
 import pytest
@@ -132,6 +134,27 @@ def test_finished_sweep_resume_says_so(finished):
   lines = res.output.strip().splitlines()
   assert res.exit_code == 2 and len(lines) == 1 and "kept no checkpoint" in lines[0], res.output
 
+
+
+def test_plots_missing_where_the_sweep_finished_are_drawn_on_resume(finished, tmp_path, monkeypatch):
+  # The GPU machine has no matplotlib: a sweep ending there writes its summary and best files
+  # but no plots, and `jaxwalk sweep --resume` here draws them from summary.json.
+  from jaxwalk.search import sweep as sweep_mod
+  folder = tmp_path / "sw"
+  shutil.copytree(finished[0], folder)
+  data = json.loads((folder / "summary.json").read_text())
+  for name in sweep_mod.PLOTS:
+    (folder / name).unlink()
+  with monkeypatch.context() as m:
+    m.setitem(sys.modules, "matplotlib", None)
+    m.setitem(sys.modules, "matplotlib.pyplot", None)
+    assert sweep_mod.draw_plots(folder, data) is False
+  assert sweep_mod.missing_plots(folder) == list(sweep_mod.PLOTS)
+  res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(folder)])
+  assert res.exit_code == 0 and "drew speed.png" in res.output, res.output
+  assert sweep_mod.missing_plots(folder) == []
+  res = RUNNER.invoke(cli.app, ["sweep", "--resume", str(folder)])
+  assert res.exit_code == 0 and "drew" not in res.output and "is finished" in res.output
 
 def test_best_of_a_finished_sweep(finished, tmp_path):
   folder, _ = finished
