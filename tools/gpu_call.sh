@@ -134,7 +134,7 @@ case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 
 # MPS=1: the jobs' processes share the card through CUDA's multi-process service, so their
 # kernels can run at the same time instead of taking turns.  Side by side without it, three
-# sweeps took 44 s a generation each on an H100 where one alone needs ~12 s (2026-12-21,
+# sweeps took 44 s a generation each on an H100 where one alone would need ~9-12 s (2026-12-21,
 # BENCHMARKS "What these calls show"): each step is a few small kernels whose latency, not the
 # card's width, sets the pace.  The daemon is a user process under $TMPDIR that this script
 # stops at its end (no setting of the card changes); if it does not start, or a jax process
