@@ -91,12 +91,12 @@ def test_an_empty_pick_or_a_missing_job_file_stops_the_call():
 
 
 
-def _mps_block(tmp_path, d_works: bool, gpu_works: bool):
-  """Run gpu_call.sh's MPS=1 block with fake nvidia-cuda-mps-control and python3 first on
+def _mps_block(tmp_path, d_works: bool, gpu_works: bool, mps: str | None = None):
+  """Run gpu_call.sh's MPS block (on unless MPS=0) with fake nvidia-cuda-mps-control and python3 first on
   PATH (every machine the same, with or without NVIDIA's tools); return what it printed,
   gpu.txt and what the fake daemon was asked."""
   script = (ROOT / "tools" / "gpu_call.sh").read_text()
-  start = script.index('if [ "${MPS:-}" = 1 ]; then')
+  start = script.index('if [ "${MPS:-1}" = 1 ]; then')
   block = script[start:script.index("\nfi\n", start) + 4]
   bin_ = tmp_path / "bin"
   bin_.mkdir()
@@ -107,12 +107,17 @@ def _mps_block(tmp_path, d_works: bool, gpu_works: bool):
   (bin_ / "python3").write_text(f"#!/bin/sh\nexit {0 if gpu_works else 1}\n")
   for f in bin_.iterdir():
     f.chmod(0o755)
-  env = {**os.environ, "MPS": "1", "out": str(tmp_path), "TMPDIR": str(tmp_path),
+  env = {**os.environ, "out": str(tmp_path), "TMPDIR": str(tmp_path),
          "PATH": f"{bin_}:{os.environ['PATH']}"}
+  env.pop("MPS", None)
+  if mps is not None:
+    env["MPS"] = mps
   done = subprocess.run(["bash", "-c", block + 'echo "pipe=${CUDA_MPS_PIPE_DIRECTORY:-unset}"\n'],
                         env=env, capture_output=True, text=True, timeout=60)
   assert done.returncode == 0, done.stderr
-  return done.stdout, (tmp_path / "gpu.txt").read_text(), asked.read_text().split()
+  gpu = tmp_path / "gpu.txt"
+  return (done.stdout, gpu.read_text() if gpu.exists() else "",
+          asked.read_text().split() if asked.exists() else [])
 
 
 @pytest.mark.parametrize("d_works, gpu_works", [(False, False), (True, False)])
@@ -131,3 +136,12 @@ def test_mps_serves_the_jobs_where_it_starts_and_quits_at_the_end(tmp_path):
   assert f"pipe={tmp_path}/mps/pipe" in out
   assert "MPS: daemon up" in gpu
   assert asked == ["quit", "start", "quit"]      # a leftover daemon stopped first, then at exit
+
+
+def test_mps_is_on_by_default_and_mps_0_makes_the_jobs_take_turns(tmp_path):
+  on, off = tmp_path / "on", tmp_path / "off"
+  on.mkdir(), off.mkdir()
+  _, gpu, asked = _mps_block(on, True, True)
+  assert "MPS: daemon up" in gpu and asked == ["quit", "start", "quit"]
+  out, gpu, asked = _mps_block(off, True, True, mps="0")
+  assert "pipe=unset" in out and gpu == "" and asked == []

@@ -49,6 +49,16 @@ def test_a_line_cut_short_ends_the_log(tmp_path):
   assert p["logged"] == 3 and p["cut_at_line"] == 7 and "cut short at line 7" in P.headline(p)
 
 
+def test_a_kept_run_reads_its_gzipped_log_the_same(tmp_path):
+  import gzip
+  folder = _folder(tmp_path, _three())
+  log = folder / "log.jsonl"
+  (folder / "log.jsonl.gz").write_bytes(gzip.compress(log.read_bytes()))
+  log.unlink()
+  p = P.read_progress(folder)
+  assert (p["logged"], p["left"]) == (3, 7) and p["pace"] == pytest.approx(200.0)
+
+
 def test_every_instance_stopped_leaves_nothing(tmp_path):
   rows = [_row(1, r, 50.0, status="stopped", stopped_by="patience") for r in (0, 1)]
   p = P.read_progress(_folder(tmp_path, rows))

@@ -19,8 +19,9 @@
 #           ONLY=PAT,PAT keeps the jobs whose name matches one of the shell patterns, SKIP=PAT,PAT
 #           leaves those out (e.g. ONLY='*-sweep'; SKIP=NAME for a run another machine writes);
 #           JOBS=FILE takes the jobs from another file of the same form
-#           MPS=1 runs them through CUDA's multi-process service (their kernels at the same
-#           time; falls back to taking turns where it cannot start; after bench and kernel)
+#           through CUDA's multi-process service (their kernels at the same time; falls back
+#           to taking turns where it cannot start; after bench and kernel); MPS=0 makes them
+#           take turns
 #   list    (alone) print the jobs the jobs stage would run (resume or start), nothing installed
 #           or run: `ONLY='*-sweep' bash tools/gpu_call.sh 0 list` checks a call's pick here first;
 #           an empty pick or a missing job file is an error (exit 2), for list and jobs alike
@@ -132,15 +133,15 @@ for st in "${want[@]}"; do
 done
 case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 
-# MPS=1: the jobs' processes share the card through CUDA's multi-process service, so their
-# kernels can run at the same time instead of taking turns.  Side by side without it, three
-# sweeps took 44 s a generation each on an H100 where one alone would need ~9-12 s (2026-12-21,
-# BENCHMARKS "What these calls show"): each step is a few small kernels whose latency, not the
-# card's width, sets the pace.  The daemon is a user process under $TMPDIR that this script
+# The jobs' processes share the card through CUDA's multi-process service (unless MPS=0), so
+# their kernels can run at the same time instead of taking turns.  Taking turns, three sweeps
+# took 44-58 s a generation each on an H100 (2026-12-21); through MPS on an H200, 19-30 s each
+# (2026-12-24, BENCHMARKS "What these calls show"): each step is a few small kernels whose
+# latency, not the card's width, sets the pace.  The daemon is a user process under $TMPDIR that this script
 # stops at its end (no setting of the card changes); if it does not start, or a jax process
 # cannot reach the GPU through it, the jobs run without it and gpu.txt says so.  Started
 # here, after the bench and kernel stages, so that their timings stay those of a plain card.
-if [ "${MPS:-}" = 1 ]; then
+if [ "${MPS:-1}" = 1 ]; then
   mps=${TMPDIR:-/tmp}/mps
   export CUDA_MPS_PIPE_DIRECTORY=$mps/pipe CUDA_MPS_LOG_DIRECTORY=$mps/log
   mkdir -p "$CUDA_MPS_PIPE_DIRECTORY" "$CUDA_MPS_LOG_DIRECTORY"

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import functools
+import gzip
 import hashlib
 import json
 import os
@@ -208,11 +209,18 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
 
 def read_log(path: pathlib.Path) -> tuple[list[tuple[str, dict]], int | None]:
   """A log's lines (text, row) up to the first that is not a log row, and that line's number
-  (None if none): a line cut by a kill ends the usable log."""
+  (None if none): a line cut by a kill ends the usable log.  A finished run kept in
+  docs/provenance/ holds its log gzipped (LOG.gz beside where LOG would be): it is read the same
+  way, so that the lent machine's 64 MiB carry is not spent on old records."""
   rows = []
-  if not path.exists():
+  packed = path.with_name(path.name + ".gz")
+  if path.exists():
+    text = path.read_text()
+  elif packed.exists():
+    text = gzip.decompress(packed.read_bytes()).decode()
+  else:
     return rows, None
-  for n, line in enumerate(path.read_text().splitlines(), 1):
+  for n, line in enumerate(text.splitlines(), 1):
     try:
       row = json.loads(line)
       int(row["generation"]), int(row["run"])
