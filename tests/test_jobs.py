@@ -11,6 +11,7 @@ import os
 import pathlib
 import shlex
 import subprocess
+import sys
 
 import pytest
 import typer
@@ -145,3 +146,29 @@ def test_mps_is_on_by_default_and_mps_0_makes_the_jobs_take_turns(tmp_path):
   assert "MPS: daemon up" in gpu and asked == ["quit", "start", "quit"]
   out, gpu, asked = _mps_block(off, True, True, mps="0")
   assert "pipe=unset" in out and gpu == "" and asked == []
+
+
+def test_a_generation_programs_cache_lookups_come_back_one_line_each(tmp_path):
+  # gpu_call.sh's keys(), on what this jax really logs: a jit__generation_fn compiled into an
+  # empty persistent cache (MISS), then found by a second process (hit), each one line with
+  # the same parts of its key; the program's own output passes, jax's other debug lines do not.
+  script = (ROOT / "tools" / "gpu_call.sh").read_text()
+  start = script.index("keys() { awk '")
+  keys = script[start:script.index("'; }", start) + 4]
+  prog = ("import jax, jax.numpy as jnp\n"
+          "def _generation_fn(x): return jnp.sin(x) * 2\n"
+          "print('out', round(float(jax.jit(_generation_fn)(jnp.ones(3))[0]), 4))\n")
+  env = {**os.environ, "JAX_PLATFORMS": "cpu", "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "c"),
+         "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0", "JAX_LOGGING_LEVEL": "WARNING",
+         "JAX_DEBUG_LOG_MODULES": "jax._src.cache_key,jax._src.compiler", "PY": sys.executable}
+  lines = []
+  for _ in range(2):
+    done = subprocess.run(["bash", "-c", keys + '\n"$PY" -c "$PROG" 2>&1 | keys'],
+                          env={**env, "PROG": prog}, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines.append(done.stdout.splitlines())
+  (miss, out1), (hit, out2) = lines
+  assert miss.startswith("compile cache MISS jit__generation_fn: computation=")
+  assert hit.startswith("compile cache hit jit__generation_fn: computation=")
+  assert miss.split(":", 1)[1] == hit.split(":", 1)[1] and "compile_options=" in hit
+  assert out1 == out2 == "out 1.6829"  # 2 sin 1

@@ -94,6 +94,24 @@ export JAX_COMPILATION_CACHE_MAX_SIZE=$((14 * 1024 * 1024))    # jax evicts the 
 # missed the entries the call before had written (nao-sweep's hit), not understood yet.
 cache_before=$(ls .jaxcache)
 quiet() { grep --line-buffered -v "cuda_executor\|Source Location\|external/xla\|import warp\|mujoco_warp\|Failed to import"; }
+# Why a generation's program misses the carried cache (2026-12-21 and 12-24 each saw one sweep
+# compile again with the others hitting): the jobs run with jax's cache-key debug log, and
+# keys() turns it into one line per jit__generation_fn lookup -- hit or MISS and the first 8
+# hex digits of each part of its key (computation, jax_lib version, backend version, XLA
+# flags, compile_options, accelerator_config, ...), so that two calls' lines for one sweep say
+# which part changed.  Every other debug line is dropped.
+keys() { awk '
+  /get_cache_key hash of serialized / { sub(/.*hash of serialized /, ""); i = index($0, ": ")
+    name = substr($0, 1, i - 1); gsub(/ /, "_", name); part[name] = substr($0, i + 2, 8)
+    if (!(name in seen)) { seen[name] = 1; order[++n] = name }; next }
+  /^DEBUG:/ && /(cache hit|CACHE MISS) for .jit__generation_fn/ {
+    if ($0 == last) next; last = $0
+    line = "compile cache " ($0 ~ /MISS/ ? "MISS" : "hit") " jit__generation_fn:"
+    for (k = 1; k <= n; k++) line = line " " order[k] "=" part[order[k]]
+    print line; fflush(); next }
+  /^DEBUG:/ { next }
+  { print; fflush() }'; }
+export JAX_LOGGING_LEVEL=WARNING   # jax's debug handler is silent while its logger is unset
 left() { echo $(( secs - ($(date +%s) - t0) )); }
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
 echo "compile cache carried: $(ls .jaxcache | wc -l) entries" | tee -a "$out/gpu.txt"
@@ -171,7 +189,8 @@ while read -r name kind args; do
   if [ -f "$dir/config.json" ]; then cmd="python3 -m jaxwalk.cli $kind --resume $dir --time-budget $budget"
   else cmd="python3 -m jaxwalk.cli $kind $args --out $dir --time-budget $budget"; fi
   echo "== $name: $cmd" | tee -a "$out/jobs.txt"
-  ( timeout -k 5 $((budget + 40)) $cmd 2>&1 | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
+  ( JAX_DEBUG_LOG_MODULES=jax._src.cache_key,jax._src.compiler timeout -k 5 $((budget + 40)) $cmd 2>&1 \
+      | keys | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
   pids+=($!)
 done <<< "$picked"
 # pack TMP: each packer its own temporary name, so a periodic tar still writing when its loop
@@ -191,5 +210,6 @@ comm -13 <(echo "$cache_before") <(ls .jaxcache) | sed 's/^/  new: /' | tee -a "
 [ "$size" -gt $((14 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
 while read -r name kind args; do     # each job's last lines: a slow one's are not crowded out
   grep -F "[$name] " "$out/jobs.txt" | grep "gen \|stopped\|wrote\|error" | tail -n 6
+  grep -F "[$name] compile cache " "$out/jobs.txt" | cut -c1-200
 done <<< "$picked"
 ls -la "$out"
