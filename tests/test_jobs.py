@@ -148,13 +148,18 @@ def test_mps_is_on_by_default_and_mps_0_makes_the_jobs_take_turns(tmp_path):
   assert "pipe=unset" in out and gpu == "" and asked == []
 
 
+def _keys_function():
+  """gpu_call.sh's keys() with the line that picks its awk."""
+  script = (ROOT / "tools" / "gpu_call.sh").read_text()
+  start = script.index("if awk -W version")
+  return script[start:script.index("'; }", start) + 4]
+
+
 def test_a_generation_programs_cache_lookups_come_back_one_line_each(tmp_path):
   # gpu_call.sh's keys(), on what this jax really logs: a jit__generation_fn compiled into an
   # empty persistent cache (MISS), then found by a second process (hit), each one line with
   # the same parts of its key; the program's own output passes, jax's other debug lines do not.
-  script = (ROOT / "tools" / "gpu_call.sh").read_text()
-  start = script.index("keys() { awk '")
-  keys = script[start:script.index("'; }", start) + 4]
+  keys = _keys_function()
   prog = ("import jax, jax.numpy as jnp\n"
           "def _generation_fn(x): return jnp.sin(x) * 2\n"
           "print('out', round(float(jax.jit(_generation_fn)(jnp.ones(3))[0]), 4))\n")
@@ -172,3 +177,26 @@ def test_a_generation_programs_cache_lookups_come_back_one_line_each(tmp_path):
   assert hit.startswith("compile cache hit jit__generation_fn: computation=")
   assert miss.split(":", 1)[1] == hit.split(":", 1)[1] and "compile_options=" in hit
   assert out1 == out2 == "out 1.6829"  # 2 sin 1
+
+
+def test_the_cache_key_filter_passes_each_line_on_at_once(tmp_path):
+  # mawk, unless told otherwise, reads a pipe in blocks: a job's few lines a generation would
+  # wait in it until the job ends, and be lost with a call cut short.  The writer here prints
+  # its second line only once the first has come out of the filter (or after 30 s).
+  import threading
+  go = tmp_path / "go"
+  writer = f'echo first; for i in $(seq 300); do [ -f {go} ] && break; sleep 0.1; done; echo second'
+  proc = subprocess.Popen(["bash", "-c", _keys_function() + f"\n( {writer} ) | keys"],
+                          stdout=subprocess.PIPE, text=True)
+  late = threading.Timer(30.0, go.touch)
+  late.start()
+  try:
+    first = proc.stdout.readline()
+    on_time = not go.exists()
+    go.touch()
+    rest = proc.stdout.read()
+  finally:
+    late.cancel()
+    proc.wait(timeout=60)
+  assert (first, rest) == ("first\n", "second\n")
+  assert on_time, "the filter held the first line back until the writer went on"

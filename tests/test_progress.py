@@ -59,6 +59,21 @@ def test_a_kept_run_reads_its_gzipped_log_the_same(tmp_path):
   assert (p["logged"], p["left"]) == (3, 7) and p["pace"] == pytest.approx(200.0)
 
 
+def test_a_kept_run_resumed_goes_on_with_its_gzipped_log_unpacked(tmp_path):
+  # A run kept in docs/provenance/ given more generations: the rows its checkpoint covers
+  # (generations 1-2 here) come back from LOG.gz, which becomes LOG again, not a second log.
+  import gzip
+  from jaxwalk.search.run import _truncate_log
+  folder = _folder(tmp_path, _three())
+  log = folder / "log.jsonl"
+  (folder / "log.jsonl.gz").write_bytes(gzip.compress(log.read_bytes()))
+  log.unlink()
+  rows = _truncate_log(log, 2, 2)
+  assert [[r["generation"] for r in run] for run in rows] == [[1, 2], [1, 2]]
+  assert log.exists() and not (folder / "log.jsonl.gz").exists()
+  assert P.read_progress(folder)["logged"] == 2
+
+
 def test_every_instance_stopped_leaves_nothing(tmp_path):
   rows = [_row(1, r, 50.0, status="stopped", stopped_by="patience") for r in (0, 1)]
   p = P.read_progress(_folder(tmp_path, rows))

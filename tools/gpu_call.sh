@@ -18,10 +18,10 @@
 #           pending/NAME already holds a run, else started with the line's options);
 #           ONLY=PAT,PAT keeps the jobs whose name matches one of the shell patterns, SKIP=PAT,PAT
 #           leaves those out (e.g. ONLY='*-sweep'; SKIP=NAME for a run another machine writes);
-#           JOBS=FILE takes the jobs from another file of the same form
-#           through CUDA's multi-process service (their kernels at the same time; falls back
-#           to taking turns where it cannot start; after bench and kernel); MPS=0 makes them
-#           take turns
+#           JOBS=FILE takes the jobs from another file of the same form; the jobs share the
+#           card through CUDA's multi-process service (their kernels at the same time; falls
+#           back to taking turns where it cannot start; after bench and kernel); MPS set to
+#           anything but 1 (MPS=0) makes them take turns
 #   list    (alone) print the jobs the jobs stage would run (resume or start), nothing installed
 #           or run: `ONLY='*-sweep' bash tools/gpu_call.sh 0 list` checks a call's pick here first;
 #           an empty pick or a missing job file is an error (exit 2), for list and jobs alike
@@ -99,8 +99,11 @@ quiet() { grep --line-buffered -v "cuda_executor\|Source Location\|external/xla\
 # keys() turns it into one line per jit__generation_fn lookup -- hit or MISS and the first 8
 # hex digits of each part of its key (computation, jax_lib version, backend version, XLA
 # flags, compile_options, accelerator_config, ...), so that two calls' lines for one sweep say
-# which part changed.  Every other debug line is dropped.
-keys() { awk '
+# which part changed (the debug log hashes each part twice: a little more time per compile).
+# Every other debug line is dropped.  mawk reads its input in blocks unless told otherwise,
+# which would hold a job's lines back until it ends, or lose them with a call cut short.
+if awk -W version 2>&1 | grep -q mawk; then awk_lines="awk -W interactive"; else awk_lines=awk; fi
+keys() { $awk_lines '
   /get_cache_key hash of serialized / { sub(/.*hash of serialized /, ""); i = index($0, ": ")
     name = substr($0, 1, i - 1); gsub(/ /, "_", name); part[name] = substr($0, i + 2, 8)
     if (!(name in seen)) { seen[name] = 1; order[++n] = name }; next }
@@ -153,9 +156,8 @@ case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 
 # The jobs' processes share the card through CUDA's multi-process service (unless MPS=0), so
 # their kernels can run at the same time instead of taking turns.  Taking turns, three sweeps
-# took 44-58 s a generation each on an H100 (2026-12-21); through MPS on an H200, 19-30 s each
-# (2026-12-24, BENCHMARKS "What these calls show"): each step is a few small kernels whose
-# latency, not the card's width, sets the pace.  The daemon is a user process under $TMPDIR that this script
+# took 44-58 s a generation each on an H100, four 62-73 s on an H200 (2026-12-21); through MPS
+# three took 27-29 s each on an H200 (medians, 2026-12-24; BENCHMARKS "What these calls show").  The daemon is a user process under $TMPDIR that this script
 # stops at its end (no setting of the card changes); if it does not start, or a jax process
 # cannot reach the GPU through it, the jobs run without it and gpu.txt says so.  Started
 # here, after the bench and kernel stages, so that their timings stay those of a plain card.
@@ -210,6 +212,6 @@ comm -13 <(echo "$cache_before") <(ls .jaxcache) | sed 's/^/  new: /' | tee -a "
 [ "$size" -gt $((14 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
 while read -r name kind args; do     # each job's last lines: a slow one's are not crowded out
   grep -F "[$name] " "$out/jobs.txt" | grep "gen \|stopped\|wrote\|error" | tail -n 6
-  grep -F "[$name] compile cache " "$out/jobs.txt" | cut -c1-200
+  grep -F "[$name] compile cache " "$out/jobs.txt"
 done <<< "$picked"
 ls -la "$out"

@@ -234,6 +234,10 @@ def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> lis
   """Keep only log lines of generations a checkpoint covers (generation numbers start at 1).
   Returns each run's rows kept, in order."""
   rows = [[] for _ in range(n_runs)]
+  packed = path.with_name(path.name + ".gz")
+  if not path.exists() and packed.exists():       # a kept run resumed: its log goes on unpacked
+    path.write_bytes(gzip.decompress(packed.read_bytes()))
+    packed.unlink()
   if not path.exists():
     return rows
   keep = []
