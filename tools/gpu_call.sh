@@ -157,8 +157,8 @@ case ",$stages," in *,jobs,*) ;; *) ls -la "$out"; exit 0 ;; esac
 # The jobs' processes share the card through CUDA's multi-process service (unless MPS=0), so
 # their kernels can run at the same time instead of taking turns.  Taking turns, three sweeps
 # took 44-58 s a generation each on an H100, four 62-73 s on an H200 (2026-12-21); through MPS
-# three took 27-29 s each on an H200 (medians, 2026-12-24; BENCHMARKS "What these calls show").  The daemon is a user process under $TMPDIR that this script
-# stops at its end (no setting of the card changes); if it does not start, or a jax process
+# three took 27-29 s each on an H200 (medians, 2026-12-24; BENCHMARKS "What these calls show").
+# The daemon is a user process under $TMPDIR that this script stops at its end (no setting of the card changes); if it does not start, or a jax process
 # cannot reach the GPU through it, the jobs run without it and gpu.txt says so.  Started
 # here, after the bench and kernel stages, so that their timings stay those of a plain card.
 if [ "${MPS:-1}" = 1 ]; then

@@ -207,13 +207,18 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
   return rows
 
 
+def _packed(log: pathlib.Path) -> pathlib.Path:
+  """Where a kept run's gzipped log lies (LOG.gz beside LOG)."""
+  return log.with_name(log.name + ".gz")
+
+
 def read_log(path: pathlib.Path) -> tuple[list[tuple[str, dict]], int | None]:
   """A log's lines (text, row) up to the first that is not a log row, and that line's number
   (None if none): a line cut by a kill ends the usable log.  A finished run kept in
   docs/provenance/ holds its log gzipped (LOG.gz beside where LOG would be): it is read the same
   way, so that the lent machine's 64 MiB carry is not spent on old records."""
   rows = []
-  packed = path.with_name(path.name + ".gz")
+  packed = _packed(path)
   if path.exists():
     text = path.read_text()
   elif packed.exists():
@@ -234,7 +239,7 @@ def _truncate_log(path: pathlib.Path, generations_done: int, n_runs: int) -> lis
   """Keep only log lines of generations a checkpoint covers (generation numbers start at 1).
   Returns each run's rows kept, in order."""
   rows = [[] for _ in range(n_runs)]
-  packed = path.with_name(path.name + ".gz")
+  packed = _packed(path)
   if not path.exists() and packed.exists():       # a kept run resumed: its log goes on unpacked
     path.write_bytes(gzip.decompress(packed.read_bytes()))
     packed.unlink()
