@@ -167,7 +167,7 @@ class _Progress:
       self.console.print(
           f"gen {s['generation']:>4}/{self.total} {s['instances']} instances  best {s['best']:7.2f} "
           f"median {s['median']:7.2f}  {target}  fell {100 * s['fallen']:3.0f}%  "
-          f"so far {s['best_so_far']:7.2f}  {s['wall_time']:6.1f} s{_stops(s)}")
+          f"so far {s['best_so_far']:7.2f}  {_wall(s)}{_stops(s)}")
     else:
       for row in rows:
         tag = "natural" if row["target_speed"] is None else f"v={row['target_speed']:g}"
@@ -181,12 +181,19 @@ class _Progress:
             f"mean {row['mean_fitness']:7.2f}  stage {row['best_stage']}  "
             f"v {row['best_speed']:5.2f} m/s  CoT {row['best_cost_of_transport']:6.2f}  "
             f"fell {100 * row['fallen']:3.0f}%  so far {row['best_so_far']:7.2f}  "
-            f"{row['wall_time']:6.1f} s"
+            f"{_wall(row)}"
             + (f"  stopped ({row['stopped_by']})" if row.get("status") == "stopped" else ""))
     if self.bar is not None:
       self.bar.update(self.task, completed=s["generation"],
                       description=f"best so far {s['best_so_far']:7.2f}, {target}, "
                                   f"last generation {s['wall_time']:.1f} s")
+
+
+def _wall(row: dict) -> str:
+  """A generation's seconds, with the compile among them when it had one (logs before
+  2026-12-24 have no compile_time)."""
+  compile_time = row.get("compile_time") or 0.0
+  return f"{row['wall_time']:6.1f} s" + (f" ({compile_time:.0f} s compile)" if compile_time >= 1.0 else "")
 
 
 def _stops(s: dict) -> str:

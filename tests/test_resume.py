@@ -32,6 +32,7 @@ def _log(run_dir):
   for line in path.read_text().splitlines():
     row = json.loads(line)
     row.pop("wall_time")
+    row.pop("compile_time")
     rows.append(row)
   return rows
 
@@ -148,3 +149,30 @@ def test_time_budget_guess_drops_the_compile():
   assert next_generation_guess([200.0, 35.0]) == pytest.approx(42.0)
   assert next_generation_guess([200.0, 35.0, 40.0, 30.0]) == pytest.approx(48.0)
   assert 235.0 + next_generation_guess([200.0, 35.0]) < 522.0
+
+
+def test_time_budget_guess_takes_the_compile_out_of_a_lone_first_generation():
+  # nao-sweep on an H200, 2026-12-24: 268 s for its first generation, compile included; with
+  # the whole wall as the guess a 532 s budget stopped it after that one generation.
+  from jaxwalk.search.run import next_generation_guess
+  assert next_generation_guess([267.6], [190.0]) == pytest.approx(1.2 * 77.6)
+  assert next_generation_guess([267.6], [0.0]) == 267.6        # no compile seen: its own bound
+  assert next_generation_guess([200.0, 35.0], [165.0, 0.0]) == pytest.approx(42.0)
+  assert next_generation_guess([200.0, 40.0, 30.0], [165.0, 5.0, 0.0]) == pytest.approx(42.0)
+  assert 268.0 + next_generation_guess([267.6], [190.0]) < 532.0
+
+
+def test_compile_seconds_sees_a_compile_and_only_inside_its_block():
+  import jax
+  import jax.numpy as jnp
+  from jaxwalk.search.run import compile_seconds
+  f = jax.jit(lambda x: jnp.sin(x) * 3.0 + jnp.cumsum(x))   # a new function: it compiles here
+  x = jnp.arange(5.0)
+  with compile_seconds() as first:
+    f(x).block_until_ready()
+  with compile_seconds() as again:
+    f(x).block_until_ready()                                  # already compiled: nothing
+  assert first[0] > 0.0 and again[0] == 0.0
+  seen = first[0]
+  jax.jit(lambda x: x * 7.0)(x).block_until_ready()          # outside any block
+  assert first[0] == seen

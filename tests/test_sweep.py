@@ -29,6 +29,7 @@ def _log(folder):
   rows = [json.loads(l) for l in (folder / "log.jsonl").read_text().splitlines()]
   for r in rows:
     r.pop("wall_time")
+    r.pop("compile_time")
   return rows
 
 

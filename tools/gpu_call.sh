@@ -185,13 +185,21 @@ fi
 
 budget=$(( $(left) - 30 ))       # the re-evaluation at a run's end and the last pack
 [ $budget -lt 60 ] && { echo "too little time left for the jobs ($budget s)"; ls -la "$out"; exit 0; }
+# Each job's generation program as jax hands it to the compiler (StableHLO without debug
+# info: what the cache key's "computation" part hashes, jax._src.cache_key), dumped at every
+# compile or cache lookup, so that a sweep whose key changed between two calls can be diffed
+# (ir.tgz; 2026-12-24: walkman- and atlas-sweep missed call 1's entries in call 2, coman-sweep
+# hit; on this CPU both checkpoints lower to one program).  The dump is not in the key.
+ir=${TMPDIR:-/tmp}/ir; rm -rf "$ir"
+export JAX_DUMP_IR_MODES=stablehlo JAX_INCLUDE_DEBUG_INFO_IN_DUMPS=false
 pids=()
 while read -r name kind args; do
   dir=pending/$name
   if [ -f "$dir/config.json" ]; then cmd="python3 -m jaxwalk.cli $kind --resume $dir --time-budget $budget"
   else cmd="python3 -m jaxwalk.cli $kind $args --out $dir --time-budget $budget"; fi
   echo "== $name: $cmd" | tee -a "$out/jobs.txt"
-  ( JAX_DEBUG_LOG_MODULES=jax._src.cache_key,jax._src.compiler timeout -k 5 $((budget + 40)) $cmd 2>&1 \
+  ( JAX_DEBUG_LOG_MODULES=jax._src.cache_key,jax._src.compiler JAX_DUMP_IR_TO=$ir/$name \
+      timeout -k 5 $((budget + 40)) $cmd 2>&1 \
       | keys | quiet | sed -u "s/^/[$name] /" >> "$out/jobs.txt" ) &
   pids+=($!)
 done <<< "$picked"
@@ -205,6 +213,11 @@ wait "${pids[@]}"
 kill $packer $smi 2>/dev/null
 pack pending.last
 tar czf "$out/jaxcache.tgz" .jaxcache
+if [ -d "$ir" ]; then
+  find "$ir" -name '*.mlir' ! -name '*jit__generation_fn*' -delete
+  tar czf "$out/ir.tgz" -C "$ir" . && [ "$(stat -c %s "$out/ir.tgz")" -gt $((12 * 1024 * 1024)) ] \
+    && { rm "$out/ir.tgz"; echo "ir.tgz over 12 MiB, left out" | tee -a "$out/gpu.txt"; }
+fi
 rm -f "$out/pending.tmp"       # an interrupted periodic pack, never moved into place
 size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB: ~15 MiB of files, .whl ~34
 echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed" | tee -a "$out/gpu.txt"

@@ -17,6 +17,7 @@ checkpoints; only process 0 writes config.json, log.jsonl and best.json.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import functools
@@ -150,22 +151,52 @@ def _robot_for(name: str, torques: str, actuator_fitness: bool) -> Robot:
   return robot
 
 
-def next_generation_guess(walls: list[float]) -> float:
-  """Seconds the next generation of a call will likely take, from the walls of the call's
-  generations so far (what --time-budget stops on).
+# JAX's own timers of a jit's one-time work: tracing, lowering to MLIR, and the backend
+# compile (which also wraps a persistent-cache lookup, so a cache hit counts its load).
+_COMPILE_EVENTS = frozenset({"/jax/core/compile/jaxpr_trace_duration",
+                             "/jax/core/compile/jaxpr_to_mlir_module_duration",
+                             "/jax/core/compile/backend_compile_duration"})
 
-  The call's first generation includes the compile, so it stands alone as its own bound and is
-  dropped once a later one is known: on the GPU (2026-12-21, three sweeps side by side on one
-  H100) a first generation took 200 s and the second 35 s, and 1.5x the first had stopped a
-  575 s call after 2 of its ~10 generations.  Later ones get 1.2x the slowest for a margin
-  (1.5x left ~115 s of each 575 s call unused on 2026-12-21, four sweeps side by side at
-  ~73 s a generation; a generation that overruns still has the call's timeout margin).
+
+@contextlib.contextmanager
+def compile_seconds():
+  """Seconds JAX spends tracing, lowering and compiling inside the block: yields a one-entry
+  list that the block's compiles add to (JAX's event timers, so the wall of a generation
+  can be split into its one-time compile and its walks)."""
+  total = [0.0]
+
+  def listener(event: str, duration: float, **_) -> None:
+    if event in _COMPILE_EVENTS:
+      total[0] += duration
+
+  jax.monitoring.register_event_duration_secs_listener(listener)
+  try:
+    yield total
+  finally:
+    jax.monitoring.unregister_event_duration_listener(listener)
+
+
+def next_generation_guess(walls: list[float], compiles: list[float] | None = None) -> float:
+  """Seconds the next generation of a call will likely take, from the walls of the call's
+  generations so far and the compile seconds inside each (what --time-budget stops on).
+
+  The compile is paid once, so it is taken out of each wall (compile_seconds).  The call's
+  first generation may still carry other one-time work, so it is dropped once a later one is
+  known: on the GPU (2026-12-21, three sweeps side by side on one H100) a first generation
+  took 200 s and the second 35 s, and 1.5x the first had stopped a 575 s call after 2 of its
+  ~10 generations.  Each guess has 1.2x for a margin (1.5x left ~115 s of each 575 s call
+  unused on 2026-12-21, four sweeps side by side at ~73 s a generation; a generation that
+  overruns still has the call's timeout margin).  Without the compile split, a lone first
+  generation is its own bound: on 2026-12-24 nao-sweep's first generation on an H200 took
+  268 s with its compile, and that bound stopped it after one generation of a 532 s budget.
   """
   if not walls:
     return 0.0
+  compiles = [0.0] * len(walls) if compiles is None else compiles
+  walks = [max(w - c, 0.0) for w, c in zip(walls, compiles)]
   if len(walls) == 1:
-    return walls[0]
-  return 1.2 * max(walls[1:])
+    return 1.2 * walks[0] if compiles[0] > 0.0 else walls[0]
+  return 1.2 * max(walks[1:])
 
 
 def walked(row: dict) -> bool:
@@ -174,14 +205,14 @@ def walked(row: dict) -> bool:
   return row.get("fallen") is not None
 
 
-def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerConfig,
-                progress: list, before: np.ndarray) -> list[dict]:
+def _stats_rows(gen: int, stats: GenerationStats, wall: float, compile_time: float,
+                cfg: OptimizerConfig, progress: list, before: np.ndarray) -> list[dict]:
   """The log rows of one generation.  progress (per run, a patience.Progress, replaced in
   place): among others the stage of the run's best so far, which OptState does not hold: it
   is this generation's best stage whenever this generation's best became the best so far.
   before: (R,) the best so far before this generation.  A run stopped before this generation
   walked none of it (optimizer.generation): its row's walk fields are None, its best so far
-  and stage stay."""
+  and stage stay.  wall: the generation's seconds, compile_time the compile among them."""
   host = jax.tree_util.tree_map(np.asarray, stats)
   rows = []
   for r, spec in enumerate(cfg.runs):
@@ -203,7 +234,7 @@ def _stats_rows(gen: int, stats: GenerationStats, wall: float, cfg: OptimizerCon
         **(walks if walked else dict.fromkeys(walks)), "best_so_far": float(host.best_so_far[r]),
         "best_so_far_stage": p.stage, "unimproved": p.unimproved,
         "status": status, "stopped_by": rule,
-        "steps": int(host.steps), "wall_time": wall})
+        "steps": int(host.steps), "wall_time": wall, "compile_time": compile_time})
   return rows
 
 
@@ -437,21 +468,24 @@ class Run:
     done_here = 0
     started = time.perf_counter()
     walls: list[float] = []
+    compiles: list[float] = []
     while not self.done:
       if stop_after is not None and done_here >= stop_after:
         return False
       if (time_budget is not None
-          and time.perf_counter() - started + next_generation_guess(walls) > time_budget):
+          and time.perf_counter() - started + next_generation_guess(walls, compiles) > time_budget):
         return False
       t0 = time.perf_counter()
       before = np.asarray(self.state.best_fitness)
-      state, stats = self.opt.generation(self.state, self.active)
-      jax.block_until_ready(state)
+      with compile_seconds() as compiled:
+        state, stats = self.opt.generation(self.state, self.active)
+        jax.block_until_ready(state)
       wall = time.perf_counter() - t0
       walls.append(wall)
+      compiles.append(compiled[0])
       self.state = state
       gen = self.generation
-      rows = _stats_rows(gen, stats, wall, self.cfg, self.progress, before)
+      rows = _stats_rows(gen, stats, wall, compiled[0], self.cfg, self.progress, before)
       # The log before the checkpoint: a kill between the two leaves rows past the newest
       # checkpoint, which a resume drops (_truncate_log) and writes again, where the other
       # order would leave that generation's rows missing for good.

@@ -119,7 +119,7 @@ def generation_summary(rows: list[dict]) -> dict:
           "best_so_far": max(r["best_so_far"] for r in rows),
           "at_target": sum(with_target), "with_target": len(with_target),
           "fallen": float(np.mean([r["fallen"] for r in walked])),
-          "wall_time": rows[0]["wall_time"]}
+          "wall_time": rows[0]["wall_time"], "compile_time": rows[0].get("compile_time", 0.0)}
 
 
 # --- results --------------------------------------------------------------------------------
