@@ -193,10 +193,10 @@ def next_generation_guess(walls: list[float], compiles: list[float] | None = Non
   if not walls:
     return 0.0
   compiles = [0.0] * len(walls) if compiles is None else compiles
-  walks = [max(w - c, 0.0) for w, c in zip(walls, compiles)]
+  uncompiled = [max(w - c, 0.0) for w, c in zip(walls, compiles)]
   if len(walls) == 1:
-    return 1.2 * walks[0] if compiles[0] > 0.0 else walls[0]
-  return 1.2 * max(walks[1:])
+    return 1.2 * uncompiled[0] if compiles[0] > 0.0 else walls[0]
+  return 1.2 * max(uncompiled[1:])
 
 
 def walked(row: dict) -> bool:
