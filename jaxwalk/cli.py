@@ -407,6 +407,14 @@ def _optimizer_command(targets, *, robot, repeats, popsize, generations, duratio
         if generations is None or generations <= done.generation:
           what = "summary.json, best/" if (done.dir / "summary.json").is_file() else "best.json"
           from jaxwalk.search import sweep as sweep_mod
+          if sweep and (done.dir / "summary.json").is_file():
+            before = json.loads((done.dir / "summary.json").read_text())
+            data = sweep_mod.resummarize(done.dir)
+            if data is not None:
+              count = lambda d: sum(bool(i["reached"]) for i in d["instances"])
+              typer.echo(f"rewrote {done.dir}'s summary (no replay) under today's definition of a "
+                         f"target reached ({data['reached_definition']}): {count(data)} of "
+                         f"{len(data['instances'])} instances reached, {count(before)} before", err=True)
           if sweep and (done.dir / "summary.json").is_file() and sweep_mod.missing_plots(done.dir):
             # finished where matplotlib was not (the GPU machine): draw what it could not
             data = json.loads((done.dir / "summary.json").read_text())

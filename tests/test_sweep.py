@@ -63,7 +63,9 @@ def test_summary_per_target_speed(finished, coman):
   for row in data["speeds"][1:]:
     group = [b for b in best if b["target_speed"] == row["target_speed"]]
     speeds = [b["metrics"]["average_speed"] for b in group]
+    strides = {(i["target_speed"], i["seed"]): i["n_strides"] for i in data["instances"]}
     assert row["reached"] == sum(not b["metrics"]["fell"] and abs(v - row["target_speed"]) < 0.05
+                                 and strides[b["target_speed"], b["seed"]] >= 1
                                  for b, v in zip(group, speeds))
     assert row["speed"]["mean"] == pytest.approx(np.mean(speeds))
     assert row["speed"]["sd"] == pytest.approx(np.std(speeds, ddof=1))
@@ -112,9 +114,11 @@ def test_results_md_reads_the_finished_sweep(finished, tmp_path):
   rows = [l for l in text.splitlines() if l.startswith("| ") and not l.startswith("| target")]
   assert [r.split(" | ")[0] for r in rows] == \
       ["| natural", f"| 0.5 ({0.5 / math.sqrt(0.52):.2f})", f"| 0.7 ({0.7 / math.sqrt(0.52):.2f})"]
+  strides = {(i["target_speed"], i["seed"]): i["n_strides"]
+             for i in json.loads((folder / "summary.json").read_text())["instances"]}
   for row, target in zip(rows[1:], (0.5, 0.7)):
     hit = sum(not r["metrics"]["fell"] and abs(r["metrics"]["average_speed"] - target) < 0.05
-              for r in runs if r["target_speed"] == target)
+              and strides[target, r["seed"]] >= 1 for r in runs if r["target_speed"] == target)
     assert row.split(" | ")[1] == f"{hit} of 2"
   assert "2 generations" in text and "No finished sweep yet of: nao " in text
   assert "target speeds reached in at least 2 of their repeats" in text     # 2 repeats here
@@ -123,6 +127,12 @@ def test_results_md_reads_the_finished_sweep(finished, tmp_path):
   assert links == [f"../sweeps/coman/sw/{p}.png" for p in ("speed", "cot", "stride")]
   text = res.sweeps_section(["coman"], root, links_from=root / "coman" / "sw")
   assert [l[l.index("](") + 2:-1] for l in text.splitlines() if l.startswith("![")][0] == "speed.png"
+  # the sweeps side by side on the human scale, once `report --compare` has written them
+  (root / "human-scale").mkdir()
+  (root / "human-scale" / "sweeps_human_scale.png").write_bytes(b"png")
+  text = res.sweeps_section(["coman"], root, links_from=tmp_path / "docs")
+  assert [l[l.index("](") + 2:-1] for l in text.splitlines() if l.startswith("![")][-1] == \
+      "../sweeps/human-scale/sweeps_human_scale.png"
 
 
 def test_finished_sweep_resume_says_so(finished):
@@ -227,21 +237,25 @@ def _result(target, seed, speed, fell=False, cot=8.0, score=250.0):
 
 def test_summary_statistics_and_plots(coman, tmp_path):
   results = [_result(0.5, 0, 0.52), _result(0.5, 1, 0.56), _result(0.5, 2, 0.47, fell=True),
-             _result(0.6, 3, 0.61, cot=None), _result(None, 4, 0.9)]
+             _result(0.6, 3, 0.61, cot=None), _result(None, 4, 0.9), _result(0.6, 5, 0.6, cot=None, score=300.0)]
+  no_stride = {"stride_length": None, "stride_period": None, "n_strides": 0}
   strides = [{"stride_length": 1.0, "stride_period": 1.2, "n_strides": 9},
              {"stride_length": 1.2, "stride_period": 1.4, "n_strides": 9},
-             {"stride_length": None, "stride_period": None, "n_strides": 0},
+             no_stride,
              {"stride_length": 1.1, "stride_period": 1.3, "n_strides": 9},
-             {"stride_length": 1.3, "stride_period": 1.2, "n_strides": 9}]
+             {"stride_length": 1.3, "stride_period": 1.2, "n_strides": 9},
+             no_stride]
   data = S.summarize(coman, results, strides)
   by = {r["target_speed"]: r for r in data["speeds"]}
   assert list(by) == [0.5, 0.6, None]
-  # 0.52 is within v_margin 0.05 of 0.5; 0.56 is not; 0.47 fell.
+  # 0.52 is within v_margin 0.05 of 0.5; 0.56 is not; 0.47 fell.  Seed 5 walks 0.6 m/s at
+  # 0.6 without a stride: not reached.
   assert by[0.5]["reached"] == 1 and by[0.5]["fell"] == 1 and by[0.6]["reached"] == 1
+  assert [i["reached"] for i in data["instances"]] == [True, False, False, True, None, False]
   assert by[0.5]["stride_length"] == {"mean": pytest.approx(1.1), "n": 2,
                                       "sd": pytest.approx(np.std([1.0, 1.2], ddof=1))}
   assert by[0.6]["cost_of_transport"] == {"mean": None, "sd": None, "n": 0}
-  assert by[0.6]["speed"]["sd"] is None                       # one repeat: no SD
+  assert by[0.6]["speed"]["sd"] == pytest.approx(np.std([0.61, 0.6], ddof=1))
   l = 0.52
   assert by[0.5]["human_scale"]["stride_length"]["mean"] == pytest.approx(1.1 / l)
   assert by[0.5]["human_scale"]["stride_period"]["mean"] == pytest.approx(1.3 / math.sqrt(l))
@@ -249,11 +263,40 @@ def test_summary_statistics_and_plots(coman, tmp_path):
   S.plot_summary(tmp_path, data)
   for name in ("speed.png", "cot.png", "stride.png"):
     assert (tmp_path / name).stat().st_size > 0
-  # report --compare's pick per speed: the repeat that reached its target, then the best score.
+  # report --compare's pick per speed: the repeat that reached its target, then the best score
+  # (seed 5's 300 loses to seed 3's 250: no stride).
   (tmp_path / "best.json").write_text(json.dumps({"runs": results}))
   (tmp_path / "summary.json").write_text(json.dumps(data))
   picks = S.representatives(tmp_path)
   assert [(p["target_speed"], p["seed"]) for _, p in picks] == [(0.5, 0), (0.6, 3), (None, 4)]
+
+
+def test_resummarize_a_summary_of_an_older_definition(coman, tmp_path):
+  """A finished sweep whose summary counted a stride-less walk as reached is summarized anew
+  from its own files, with the v_margin and scale it recorded (not today's robot)."""
+  results = [_result(0.5, 0, 0.51), _result(0.5, 1, 0.505), _result(0.7, 2, 0.67)]
+  strides = [{"stride_length": 1.0, "stride_period": 1.2, "n_strides": 9},
+             {"stride_length": None, "stride_period": None, "n_strides": 0},
+             {"stride_length": 1.2, "stride_period": 1.1, "n_strides": 12}]
+  data = S.summarize(coman, results, strides)
+  data["v_margin"] = 0.02      # as if judged with another margin: 0.67 is off 0.7 (CoMan's 0.05 not)
+  data["scale"]["speed"] = 0.5
+  data["reached_definition"] = "nominal walk did not fall and |average speed - target| < v_margin"
+  for inst in data["instances"]:
+    inst["reached"] = True
+  (tmp_path / "best").mkdir()
+  for res, st, inst in zip(results, strides, data["instances"]):
+    (tmp_path / inst["best_file"]).write_text(json.dumps(dict(res, strides=st, reached=True)))
+  (tmp_path / "best.json").write_text(json.dumps({"runs": results}))
+  (tmp_path / "summary.json").write_text(json.dumps(data))
+  new = S.resummarize(tmp_path)
+  assert [i["reached"] for i in new["instances"]] == [True, False, False]
+  assert new["v_margin"] == 0.02 and new["reached_definition"] == S.REACHED_DEFINITION
+  assert new["speeds"][0]["human_scale"]["speed"]["mean"] == pytest.approx(0.5075 / 0.5)
+  assert json.loads((tmp_path / "summary.json").read_text())["speeds"][0]["reached"] == 1
+  assert json.loads((tmp_path / "best" / "0.5-s1.json").read_text())["reached"] is False
+  assert (tmp_path / "instances.csv").read_text().count("false") >= 1
+  assert S.resummarize(tmp_path) is None          # up to date: nothing rewritten
 
 
 def test_default_names():

@@ -624,9 +624,17 @@ def figure_compare(rows, human: dict, kind: str, path: pathlib.Path) -> str:
   """Each robot's right-leg mean curve on the human scale beside the human band
   (thesis Figs. 5.22-5.25)."""
   plt = _plt()
-  fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+  # A comparison of sweeps has a curve per target speed (17 for three sweeps): past the
+  # default cycle's 10 colours curves would share one, and past a few labels the legend
+  # hides the curves, so it goes under the panels.
+  many = len(rows) > 5
+  legend_lines = -(-(len(rows) + 1) // 3) if many else 0
+  height = 3.8 + 0.2 * legend_lines
+  fig, axes = plt.subplots(1, 3, figsize=(13, height))
   ylabel, note = KIND_LABELS[kind]
   colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+  if len(rows) > len(colors):
+    colors = [plt.get_cmap("tab20")(k % 20) for k in range(20)]
   for ax, j in zip(axes, A.JOINTS):
     _band(ax, *A.human_curve(human, kind, j), HUMAN_COLOR, "human (Bovi 2011)")
     for k, (label, _, run) in enumerate(rows):
@@ -634,8 +642,15 @@ def figure_compare(rows, human: dict, kind: str, path: pathlib.Path) -> str:
       if np.all(np.isfinite(mean)):
         ax.plot(np.arange(A.CYCLE_POINTS), mean, color=colors[k % len(colors)], label=label)
     _cycle_axes(ax, f"{j} {kind} ({note[j]})", ylabel)
-  axes[0].legend(loc="best", fontsize=8)
-  return _save(fig, path)
+  if not many:
+    axes[0].legend(loc="best", fontsize=8)
+    return _save(fig, path)
+  fig.tight_layout(rect=(0, (0.2 * legend_lines + 0.1) / height, 1, 1))
+  fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7,
+             frameon=False)
+  fig.savefig(path, dpi=110)
+  plt.close(fig)
+  return path.name
 
 
 def figure_compare_metabolic(rows, path: pathlib.Path) -> str:

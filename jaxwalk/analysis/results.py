@@ -42,6 +42,8 @@ ALL_ROBOTS = ("coman", "nao", "walkman", "atlas")
 TITLE = "# Results: the shipped gaits next to the thesis"
 SWEEPS_TITLE = "Speed sweeps"
 MIN_REACHED = 3        # of 4 repeats at every target speed (issue 21's target)
+# `jaxwalk report A --compare SWEEP ...` of the finished sweeps, written here (sweeps/README.md)
+COMPARE_DIR, COMPARE_PLOT = "human-scale", "sweeps_human_scale.png"
 
 
 def thesis_figures(name: str) -> dict:
@@ -290,6 +292,14 @@ def sweeps_section(names=ALL_ROBOTS, root: pathlib.Path = SWEEPS_DIR,
           link = pathlib.Path(os.path.relpath(folder / plot, pathlib.Path(links_from).absolute()))
           parts.append(f"![{name} {plot[:-4]}]({link.as_posix()})")
       parts.append("")
+  compare = root / COMPARE_DIR / COMPARE_PLOT
+  if compare.is_file():
+    link = pathlib.Path(os.path.relpath(compare.absolute(), pathlib.Path(links_from).absolute()))
+    parts += ["### The finished sweeps on the human scale (thesis Fig. 5.26b/d/f)", "",
+              f"`jaxwalk report ... --compare` of the finished sweeps: the page with each "
+              f"target speed's joint curves is sweeps/{COMPARE_DIR}/index.html, its command in "
+              "sweeps/README.md.", "",
+              f"![sweeps on the human scale]({link.as_posix()})", ""]
   if missing:
     parts += [f"No finished sweep yet of: {', '.join(missing)} (the unfinished ones are runs in "
               "`pending/`, whose README.md says how far each has got).", ""]

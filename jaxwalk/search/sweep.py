@@ -29,8 +29,13 @@ instances.csv say which rule stopped each instance and after which generation ("
 A sweep folder written before patience existed resumes with it off.
 
 An instance *reached* its target when its nominal walk (the re-evaluated choice, no push)
-did not fall and its average speed after initiation is within the robot's v_margin of the
-target (model.md §11).  Stride length and period come from one recorded, batched replay of
+did not fall, its average speed after initiation is within the robot's v_margin of the
+target (model.md §11), and the walk strides: its recorded replay has at least MIN_STRIDES
+strides.  A gait that keeps its speed with a foot slid along the ground has no stride to
+analyse and is not a walk (the rule `jaxwalk ship` applies, search/ship.py); WALK-MAN's sweep
+of 2026-12-25 had one such instance among its 24.  A summary written under an older
+definition is rewritten from the folder's own files, without a replay (resummarize), when
+`jaxwalk sweep --resume` meets the finished sweep.  Stride length and period come from one recorded, batched replay of
 every instance's nominal walk (analysis.py: right heel strike to right heel strike).  Human
 scale (model.md §12, thesis Table 5.2): speed / sqrt(l), stride length / l, period / sqrt(l)
 with l = L_R / L_H (robot.ratios); the cost of transport is the same on both scales.
@@ -49,8 +54,11 @@ import numpy as np
 from jaxwalk.analysis import gait as A
 from jaxwalk.model import fitness
 
-# Fitness above which a walk is in the fourth stage (on target, scored by its cost of
-# transport): fitness.py gives 100 per completed stage, so 300 + the CoT score.
+# A target reached needs a walk with strides (module docstring); a 60 s walk of any of the
+# robots has 25 or more, so one is the line between a walk and none.
+MIN_STRIDES = 1
+REACHED_DEFINITION = ("nominal walk did not fall, |average speed - target| < v_margin, and "
+                      f"at least {MIN_STRIDES} stride in its replay")
 SUMMARY_COLUMNS = (
     "target_speed", "repeats", "reached", "fell",
     "speed_mean", "speed_sd", "stride_length_mean", "stride_length_sd", "stride_length_n",
@@ -124,11 +132,13 @@ def generation_summary(rows: list[dict]) -> dict:
 
 # --- results --------------------------------------------------------------------------------
 
-def reached(metrics: dict, target: float | None, v_margin: float) -> bool | None:
-  """fitness.on_target of a result's nominal walk; None without a target."""
+def reached(metrics: dict, target: float | None, v_margin: float, n_strides: int) -> bool | None:
+  """fitness.on_target of a result's nominal walk, if that walk strides (module docstring);
+  None without a target."""
   if target is None:
     return None
-  return fitness.on_target(metrics["average_speed"], target, bool(metrics["fell"]), v_margin)
+  return fitness.on_target(metrics["average_speed"], target, bool(metrics["fell"]), v_margin) \
+      and n_strides >= MIN_STRIDES
 
 
 def replay_strides(opt, results: list[dict]) -> list[dict]:
@@ -165,7 +175,7 @@ def summarize(robot, results: list[dict], strides: list[dict]) -> dict:
     m = res["metrics"]
     instances.append({
         "target_speed": res["target_speed"], "seed": res["seed"],
-        "reached": reached(m, res["target_speed"], v_margin), "fell": m["fell"],
+        "reached": reached(m, res["target_speed"], v_margin, st["n_strides"]), "fell": m["fell"],
         "fitness": m["fitness"], "stage": m["stage"], "average_speed": m["average_speed"],
         "cost_of_transport": m["cost_of_transport"], "distance": m["distance"],
         "stride_length": st["stride_length"], "stride_period": st["stride_period"],
@@ -199,7 +209,7 @@ def summarize(robot, results: list[dict], strides: list[dict]) -> dict:
           "duration": first["duration"],
           "scale": {"leg_length": robot.cfg.leg_length, "human_leg_length": robot.human.leg_length,
                     "length": ratios.length, "time": ratios.time, "speed": ratios.speed},
-          "reached_definition": "nominal walk did not fall and |average speed - target| < v_margin",
+          "reached_definition": REACHED_DEFINITION,
           "speeds": speeds, "instances": instances}
 
 
@@ -265,6 +275,45 @@ def write_sweep(folder: str | pathlib.Path, opt, results: list[dict], write: boo
   data = summarize(opt.robot, results, strides)
   if not write:
     return folder / "summary.json"
+  _write_outputs(folder, results, strides, data)
+  return folder / "summary.json"
+
+
+class _RecordedRobot:
+  """What summarize reads of a robot, from a summary.json's own record: a finished sweep is
+  summarized anew with the v_margin and scale it was judged with, not today's robots/."""
+
+  def __init__(self, data: dict):
+    from types import SimpleNamespace as NS
+    scale = data["scale"]
+    self.name = data["robot"]
+    self.cfg = NS(v_margin=data["v_margin"], leg_length=scale["leg_length"])
+    self.human = NS(leg_length=scale["human_leg_length"])
+    self.ratios = NS(length=scale["length"], time=scale["time"], speed=scale["speed"])
+
+
+def resummarize(folder: str | pathlib.Path) -> dict | None:
+  """A finished sweep's summary.json, summary.csv, instances.csv, plots and best files'
+  "reached" written anew under today's REACHED_DEFINITION, from its best files (results and
+  strides) and its summary's v_margin and scale: no replay.  Returns the new summary, or None
+  if the folder's summary already uses today's definition."""
+  folder = pathlib.Path(folder)
+  old = json.loads((folder / "summary.json").read_text())
+  if old.get("reached_definition") == REACHED_DEFINITION:
+    return None
+  runs = json.loads((folder / "best.json").read_text())["runs"]
+  results, strides = [], []
+  for run in runs:
+    entry = json.loads((folder / "best" / f"{instance_name(run['target_speed'], run['seed'])}.json").read_text())
+    strides.append(entry.pop("strides"))
+    entry.pop("reached", None)
+    results.append(entry)
+  data = summarize(_RecordedRobot(old), results, strides)
+  _write_outputs(folder, results, strides, data)
+  return data
+
+
+def _write_outputs(folder: pathlib.Path, results: list[dict], strides: list[dict], data: dict):
   (folder / "best").mkdir(exist_ok=True)
   for res, st, inst in zip(results, strides, data["instances"]):
     _write_json(folder / inst["best_file"], dict(res, strides=st, reached=inst["reached"]))
@@ -274,7 +323,6 @@ def write_sweep(folder: str | pathlib.Path, opt, results: list[dict], write: boo
              [[speed_tag(i["target_speed"])] + [_fmt(i[c]) for c in INSTANCE_COLUMNS[1:-1]]
               + [i["best_file"]] for i in data["instances"]])
   draw_plots(folder, data)
-  return folder / "summary.json"
 
 
 PLOTS = ("speed.png", "cot.png", "stride.png")
