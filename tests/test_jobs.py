@@ -72,16 +72,24 @@ def _listed(env):
   return [line.split() for line in done.stdout.splitlines() if line.split()[0] in ("resume", "start")]
 
 
-def test_the_call_selects_jobs_by_name():
-  names = [name for name, _, _ in _jobs(ROOT / "pending" / "jobs.txt")]
-  sweeps = [n for n in names if fnmatch.fnmatchcase(n, "*-sweep")]
-  assert len(sweeps) == 4, "the four speed sweeps of issue 21"
-  listed = _listed({"ONLY": "*-sweep", "SKIP": sweeps[0]})
+def test_the_call_selects_jobs_by_name(tmp_path):
+  """ONLY and SKIP on a job file of three sweeps and an optimize (a file of its own: which
+  of pending/jobs.txt's jobs are still open changes as they finish); a job whose folder is in
+  pending/ resumes, the others start."""
+  jobs = tmp_path / "jobs.txt"
+  open_job = next((n for n, _, _ in _jobs(ROOT / "pending" / "jobs.txt")
+                   if (ROOT / "pending" / n / "config.json").exists()), None)
+  sweeps = ["t1-sweep", "t2-sweep"] + ([open_job] if open_job else ["t3-sweep"])
+  jobs.write_text("# a comment\n" + "".join(f"{n} sweep --robot coman --speeds 0.5:0.6\n" for n in sweeps)
+                  + "t-natural optimize --robot coman\n# done: t0-sweep sweep --robot coman\n")
+  names = sweeps + ["t-natural"]
+  listed = _listed({"JOBS": str(jobs), "ONLY": "*-sweep", "SKIP": sweeps[0]})
   assert [n for _, n in listed] == sweeps[1:]
   for verb, name in listed:
     assert verb == ("resume" if (ROOT / "pending" / name / "config.json").exists() else "start")
-  assert [n for _, n in _listed({})] == names
-  assert [n for _, n in _listed({"ONLY": f"{sweeps[1]}, {sweeps[2]}"})] == sweeps[1:3]
+  assert [n for _, n in _listed({"JOBS": str(jobs)})] == names
+  assert [n for _, n in _listed({"JOBS": str(jobs), "ONLY": f"{sweeps[1]}, t-natural"})] == \
+      [sweeps[1], "t-natural"]
 
 
 def test_an_empty_pick_or_a_missing_job_file_stops_the_call():

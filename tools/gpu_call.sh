@@ -90,8 +90,11 @@ out=${OUT:-/tmp/out}; mkdir -p "$out"
 # small enough to travel beside .whl); unpacked here in the root, carry .jaxcache next time.
 export JAX_COMPILATION_CACHE_DIR=$PWD/.jaxcache; mkdir -p .jaxcache
 export JAX_COMPILATION_CACHE_MAX_SIZE=$((14 * 1024 * 1024))    # jax evicts the least recently used
-# The entries a call adds are listed in gpu.txt: on 2026-12-21 a resumed atlas- and walkman-sweep
-# missed the entries the call before had written (nao-sweep's hit), not understood yet.
+# The entries a call adds are listed in gpu.txt.  A resumed sweep missing the entry the call
+# before had written (2026-12-21, -24, -25) was CMA-ES's weights, eager float32 on the card
+# and a few ulps apart from one process to the next, constants of the program; since
+# 2026-12-25 they are rounded from float64 (search/optimizer.py exact_default_params).  A miss
+# with an unchanged key is the size cap's eviction (least recently used goes first).
 cache_before=$(ls .jaxcache)
 quiet() { grep --line-buffered -v "cuda_executor\|Source Location\|external/xla\|import warp\|mujoco_warp\|Failed to import"; }
 # Why a generation's program misses the carried cache (2026-12-21 and 12-24 each saw one sweep
@@ -188,8 +191,8 @@ budget=$(( $(left) - 30 ))       # the re-evaluation at a run's end and the last
 # Each job's generation program as jax hands it to the compiler (StableHLO without debug
 # info: what the cache key's "computation" part hashes, jax._src.cache_key), dumped at every
 # compile or cache lookup, so that a sweep whose key changed between two calls can be diffed
-# (ir.tgz; 2026-12-24: walkman- and atlas-sweep missed call 1's entries in call 2, coman-sweep
-# hit; on this CPU both checkpoints lower to one program).  The dump is not in the key.
+# (ir.tgz; 2026-12-25's diff: one constant, CMA-ES's weights, 41 of 100 values an ulp apart,
+# see above).  The dump is not in the key.
 ir=${TMPDIR:-/tmp}/ir; rm -rf "$ir"
 export JAX_DUMP_IR_MODES=stablehlo JAX_INCLUDE_DEBUG_INFO_IN_DUMPS=false
 pids=()

@@ -38,6 +38,26 @@ from jaxwalk.model.contact import Ground, bumps, flat_ground
 from jaxwalk.sim.robot import Robot
 
 
+def exact_default_params(es):
+  """es.default_params (CMA-ES's recombination weights, learning rates, damping) computed in
+  float64 on the host CPU and rounded once to the float32 they have by default.
+
+  Evaluated eagerly in float32 on the card, the negative weights came out one or two ulps
+  apart from one process to the next (and ~180 ulps from float64, the logs' cancellation),
+  and as constants of the generation's program they are part of its compile-cache key: two of
+  four sweeps of 2026-12-25's first call compiled 110-140 s again (tools/gpu_call.sh's IR
+  dumps differ in that constant alone).  Rounded from float64 they are the same in every
+  process on every machine."""
+  template = es.default_params
+  # jax.enable_x64 is the context manager of jax 0.10 on; older ones had it in experimental
+  x64 = jax.enable_x64(True) if hasattr(jax, "enable_x64") else jax.experimental.enable_x64()
+  with x64, jax.default_device(jax.devices("cpu")[0]):
+    precise = es.default_params
+  return jax.tree.map(
+      lambda t, p: jnp.asarray(np.asarray(p, np.float64).astype(t.dtype)) if hasattr(t, "dtype") else t,
+      template, precise)
+
+
 @dataclasses.dataclass(frozen=True)
 class RunSpec:
   target_speed: float | None   # None: natural speed (three stages)
@@ -144,7 +164,7 @@ class Optimizer:
     self.robot, self.cfg = robot, cfg
     self.ground = flat_ground() if ground is None else ground
     self.es = CMA_ES(population_size=cfg.popsize, solution=jnp.zeros(len(robot.space.names)))
-    self.es_params = self.es.default_params.replace(std_init=jnp.float32(cfg.sigma))
+    self.es_params = exact_default_params(self.es).replace(std_init=jnp.float32(cfg.sigma))
     self.n_runs = len(cfg.runs)
     self.lower = jnp.asarray(robot.space.lower, jnp.float32)
     self.span = jnp.asarray(robot.space.upper - robot.space.lower, jnp.float32)
