@@ -62,7 +62,10 @@ def test_sigkill_then_resume_is_bit_identical(tmp_path):
   assert best_a["params"] == best_c["params"]
   assert best_a["metrics"] == best_c["metrics"]
   assert best_a["best_fitness_during_search"] == best_c["best_fitness_during_search"]
-  assert len(best_c["commands"]) == 2    # the resume is recorded
+  assert len(best_c["commands"]) == 2    # the resume is recorded, from where and with what
+  first, again = best_c["commands"]
+  assert first["from_generation"] == 0 and 1 <= again["from_generation"] <= 4
+  assert {"jax", "evosax", "mujoco"} <= set(again["versions"])
 
 
 def test_resume_refuses_other_settings_and_corrupt_checkpoints(tmp_path):

@@ -401,7 +401,8 @@ class Run:
     changed = before is not None and before != digest
     self.commands.append({"command": command or shlex.join(sys.argv),
                           "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-                          "device": device_description(self.opt.n_devices), "robot_digest": digest})
+                          "device": device_description(self.opt.n_devices), "robot_digest": digest,
+                          "versions": versions()})
     if self.writer:
       self.dir.mkdir(parents=True, exist_ok=True)
       self._write_config()
@@ -419,6 +420,11 @@ class Run:
                            "since this run last started: its next generations walk the changed robot")
     elif not resume and latest is not None:
       raise ConfigError(f"{self.dir}/checkpoints already holds checkpoints")
+    # The generations this command walks are the log's rows after this one: with its device,
+    # what the wall time of each part of a run on several machines is read from.
+    self.commands[-1]["from_generation"] = self.generation
+    if self.writer:
+      self._write_config()
     n = len(self.cfg.runs)
     logged = _truncate_log(self.log_path, self.generation, n) if self.writer else [[]] * n
     # Each run's patience.Progress: saved with the checkpoint (so every process of a
