@@ -96,8 +96,8 @@ def _plt():
   return plt
 
 
-def _save(fig, path: pathlib.Path) -> str:
-  fig.tight_layout()
+def _save(fig, path: pathlib.Path, rect=(0, 0, 1, 1)) -> str:
+  fig.tight_layout(rect=rect)
   fig.savefig(path, dpi=110)
   _plt().close(fig)
   return path.name
@@ -645,12 +645,9 @@ def figure_compare(rows, human: dict, kind: str, path: pathlib.Path) -> str:
   if not many:
     axes[0].legend(loc="best", fontsize=8)
     return _save(fig, path)
-  fig.tight_layout(rect=(0, (0.2 * legend_lines + 0.1) / height, 1, 1))
   fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7,
              frameon=False)
-  fig.savefig(path, dpi=110)
-  plt.close(fig)
-  return path.name
+  return _save(fig, path, rect=(0, (0.2 * legend_lines + 0.1) / height, 1, 1))
 
 
 def figure_compare_metabolic(rows, path: pathlib.Path) -> str:

@@ -49,9 +49,7 @@ def exact_default_params(es):
   dumps differ in that constant alone).  Rounded from float64 they are the same in every
   process on every machine."""
   template = es.default_params
-  # jax.enable_x64 is the context manager of jax 0.10 on; older ones had it in experimental
-  x64 = jax.enable_x64(True) if hasattr(jax, "enable_x64") else jax.experimental.enable_x64()
-  with x64, jax.default_device(jax.devices("cpu")[0]):
+  with jax.enable_x64(True), jax.default_device(jax.devices("cpu")[0]):
     precise = es.default_params
   return jax.tree.map(
       lambda t, p: jnp.asarray(np.asarray(p, np.float64).astype(t.dtype)) if hasattr(t, "dtype") else t,

@@ -403,9 +403,6 @@ class Run:
                           "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                           "device": device_description(self.opt.n_devices), "robot_digest": digest,
                           "versions": versions()})
-    if self.writer:
-      self.dir.mkdir(parents=True, exist_ok=True)
-      self._write_config()
     self.ckpt = Checkpoints(self.dir / "checkpoints")
     self._closed = False
     self.state = self.opt.init()
@@ -424,6 +421,7 @@ class Run:
     # what the wall time of each part of a run on several machines is read from.
     self.commands[-1]["from_generation"] = self.generation
     if self.writer:
+      self.dir.mkdir(parents=True, exist_ok=True)
       self._write_config()
     n = len(self.cfg.runs)
     logged = _truncate_log(self.log_path, self.generation, n) if self.writer else [[]] * n
