@@ -29,7 +29,7 @@
 # What comes back in $OUT (at most 8 files): gpu.txt, bench.txt, kernel.txt, kernel.jsonl, kernel.md,
 # jobs.txt (every job's output), pending.tgz (every job's folder, packed every 30 s and at the
 # end, so a call cut short still brings back the latest checkpoints), jaxcache.tgz (jax's
-# compile cache, at the end, if under 14 MiB: unpack it in the root, carry .jaxcache next time).  Unpack pending.tgz in
+# compile cache, at the end, if it lies in 12 MiB of disk: unpack it in the root, carry .jaxcache next time).  Unpack pending.tgz in
 # the repository root, prune each folder to its latest checkpoint and commit.
 #
 # Wheels: carry .whl (mujoco, mujoco-mjx, evosax and their needs, cp312), see README; and
@@ -67,10 +67,13 @@ if [ "$stages" = list ]; then
   while read -r name kind args; do
     [ -f "pending/$name/config.json" ] && echo "resume $name" || echo "start $name"; done <<< "$picked"
   # What a call carrying .whl and .jaxcache sends (the device refuses more than 64 MiB): the
-  # tracked and untracked-not-ignored files plus those two folders.
+  # tracked and untracked-not-ignored files plus those two folders, counted in whole disk
+  # blocks, the larger count: on 2026-12-25 the device refused a tree of 63.3 MiB in bytes
+  # (77 MiB on disk, the compile cache's autotune folder holding hundreds of small files).
   if git rev-parse --git-dir >/dev/null 2>&1; then
-    tree=$(git ls-files -co --exclude-standard -z -- . ':!.whl' ':!.jaxcache' | xargs -0 -r stat -c %s 2>/dev/null | awk '{s+=$1} END {print s+0}')
-    whl=$(du -sb .whl 2>/dev/null | cut -f1); cache=$(du -sb .jaxcache 2>/dev/null | cut -f1)
+    on_disk() { [ -e "$1" ] && echo $(( $(du -sk "$1" | cut -f1) * 1024 )) || echo 0; }
+    tree=$(git ls-files -co --exclude-standard -z -- . ':!.whl' ':!.jaxcache' | xargs -0 -r du -k -c 2>/dev/null | awk '$2 == "total" {s+=$1} END {print (s+0) * 1024}')
+    whl=$(on_disk .whl); cache=$(on_disk .jaxcache)
     total=$(( tree + ${whl:-0} + ${cache:-0} ))
     echo "travels with carry [.whl, .jaxcache]: $(( total / 1048576 )) MiB of 64 (files $(( tree / 1048576 )), .whl $(( ${whl:-0} / 1048576 )), .jaxcache $(( ${cache:-0} / 1048576 )))"
     if [ $total -gt $(( 64 * 1048576 )) ]; then
@@ -222,10 +225,12 @@ if [ -d "$ir" ]; then
     && { rm "$out/ir.tgz"; echo "ir.tgz over 12 MiB, left out" | tee -a "$out/gpu.txt"; }
 fi
 rm -f "$out/pending.tmp"       # an interrupted periodic pack, never moved into place
-size=$(stat -c %s "$out/jaxcache.tgz")    # the working tree travels in 64 MiB: ~15 MiB of files, .whl ~34
-echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed" | tee -a "$out/gpu.txt"
+# the working tree travels in 64 MiB counted on disk: ~18 MiB of files, .whl ~34, so the cache
+# comes back only where it lies in 12 MiB of disk once unpacked (its small files take a block each)
+size=$(stat -c %s "$out/jaxcache.tgz"); disk=$(du -sk .jaxcache | cut -f1)
+echo "compile cache: $(ls .jaxcache | wc -l) entries, $size bytes packed, $disk KiB on disk" | tee -a "$out/gpu.txt"
 comm -13 <(echo "$cache_before") <(ls .jaxcache) | sed 's/^/  new: /' | tee -a "$out/gpu.txt"
-[ "$size" -gt $((14 * 1024 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out"; }
+[ "$disk" -gt $((12 * 1024)) ] && { rm "$out/jaxcache.tgz"; echo "  too large to carry, left out" | tee -a "$out/gpu.txt"; }
 while read -r name kind args; do     # each job's last lines: a slow one's are not crowded out
   grep -F "[$name] " "$out/jobs.txt" | grep "gen \|stopped\|wrote\|error" | tail -n 6
   grep -F "[$name] compile cache " "$out/jobs.txt"
