@@ -68,7 +68,7 @@ if [ "$stages" = list ]; then
     [ -f "pending/$name/config.json" ] && echo "resume $name" || echo "start $name"; done <<< "$picked"
   # What a call carrying .whl and .jaxcache sends (the device refuses more than 64 MiB): the
   # tracked and untracked-not-ignored files plus those two folders, counted in whole disk
-  # blocks, the larger count: on 2026-12-25 the device refused a tree of 63.3 MiB in bytes
+  # blocks (du -k), not bytes: on 2026-12-25 the device refused a tree of 63.3 MiB in bytes
   # (77 MiB on disk, the compile cache's autotune folder holding hundreds of small files).
   if git rev-parse --git-dir >/dev/null 2>&1; then
     on_disk() { [ -e "$1" ] && echo $(( $(du -sk "$1" | cut -f1) * 1024 )) || echo 0; }
